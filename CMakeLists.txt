@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(OminiAdapt VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(OMNI_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(OMNI_BUILD_APPS "Build the command-line tools" ON)
+
+# Op schemas and kernels are declared with designated initializers that rely on member
+# defaults; GCC 12 would warn about every omitted member.
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(FlatBuffers REQUIRED)
+find_package(ZLIB REQUIRED)
+
+# The library is built from one object library per layer (graph -> kernels -> runtime);
+# op schemas and kernels register themselves from static objects, so every object file
+# must reach the final library: a shared library guarantees that.
+add_subdirectory(graph)
+add_subdirectory(kernels)
+add_subdirectory(runtime)
+
+add_library(omni SHARED
+  $<TARGET_OBJECTS:omni_graph>
+  $<TARGET_OBJECTS:omni_kernels>
+  $<TARGET_OBJECTS:omni_runtime>)
+target_link_libraries(omni PUBLIC omni_runtime_headers PRIVATE flatbuffers::flatbuffers ZLIB::ZLIB OpenMP::OpenMP_CXX)
+target_link_libraries(omni PUBLIC omni_kernels_headers omni_graph_headers)
+
+if(OMNI_BUILD_APPS)
+  add_subdirectory(converters)
+  add_subdirectory(apps)
+endif()
+
+if(OMNI_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

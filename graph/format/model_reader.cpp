@@ -1,0 +1,221 @@
+// .omni bytes -> Graph, trusting nothing in the bytes.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "model_generated.h"
+#include "omni/error.h"
+#include "omni/graph/model_file.h"
+
+namespace omni::graph {
+
+namespace {
+
+constexpr size_t kMaxRank = 16;
+
+class Reader {
+ public:
+  Reader(std::shared_ptr<const void> owner, std::span<const std::byte> bytes, const fb::Model& model, size_t data_start)
+      : owner_(std::move(owner)), bytes_(bytes), model_(model), data_start_(data_start) {}
+
+  Graph read() {
+    Graph g;
+    const fb::Graph& fg = *model_.graph();
+    if (fg.values()) {
+      for (flatbuffers::uoffset_t i = 0; i < fg.values()->size(); ++i) g.values.push_back(read_value(*fg.values()->Get(i), i));
+    }
+    const auto num_values = static_cast<int64_t>(g.values.size());
+    auto ids = [&](const flatbuffers::Vector<int32_t>* v, const std::string& where, bool allow_missing) {
+      std::vector<ValueId> out;
+      if (!v) return out;
+      for (int32_t id : *v) {
+        check((allow_missing && id == kNoValue) || (id >= 0 && id < num_values),
+              where + ": value index " + std::to_string(id) + " is out of range");
+        out.push_back(id);
+      }
+      return out;
+    };
+    if (fg.nodes()) {
+      for (flatbuffers::uoffset_t i = 0; i < fg.nodes()->size(); ++i) {
+        const fb::Node& fn = *fg.nodes()->Get(i);
+        Node n;
+        n.op = fn.op()->str();
+        n.name = fn.name() ? fn.name()->str() : "node_" + std::to_string(i);
+        n.inputs = ids(fn.inputs(), n.label(), true);
+        n.outputs = ids(fn.outputs(), n.label(), false);
+        if (fn.attributes()) {
+          for (const fb::Attribute* a : *fn.attributes()) {
+            check(!n.attrs.count(a->name()->str()), n.label() + ": attribute '" + a->name()->str() + "' appears twice");
+            n.attrs.emplace(a->name()->str(), read_attribute(*a, n.label()));
+          }
+        }
+        g.nodes.push_back(std::move(n));
+      }
+    }
+    g.inputs = ids(fg.inputs(), "graph inputs", false);
+    g.outputs = ids(fg.outputs(), "graph outputs", false);
+    if (model_.metadata()) {
+      for (const fb::MetaEntry* m : *model_.metadata()) g.metadata[m->key()->str()] = read_meta(*m);
+    }
+    return g;
+  }
+
+ private:
+  Shape read_shape(const flatbuffers::Vector<int64_t>* dims, const std::string& where) {
+    Shape shape;
+    if (!dims) return shape;
+    check(dims->size() <= kMaxRank, where + ": rank " + std::to_string(dims->size()) + " is above " + std::to_string(kMaxRank));
+    shape.assign(dims->begin(), dims->end());
+    try {
+      numel(shape);
+    } catch (const Error& e) {
+      throw Error(where + ": " + e.what());
+    }
+    return shape;
+  }
+
+  DType read_dtype(fb::DType t, const std::string& where) {
+    auto d = dtype_from_code(static_cast<uint32_t>(t));
+    check(d.has_value(), where + ": unknown dtype code " + std::to_string(static_cast<int>(t)));
+    return *d;
+  }
+
+  TensorData read_data(const fb::DataRef& ref, DType dtype, const Shape& shape, const std::string& where) {
+    const uint64_t data_size = model_.data_size();
+    check(ref.offset() % kTensorAlignment == 0, where + ": data offset " + std::to_string(ref.offset()) + " is not 64-byte aligned");
+    check(ref.offset() <= data_size && ref.size() <= data_size - ref.offset(),
+          where + ": data [" + std::to_string(ref.offset()) + ", +" + std::to_string(ref.size()) +
+              ") lies outside the data section of " + std::to_string(data_size) + " bytes");
+    check(ref.size() == byte_size(shape, dtype), where + ": holds " + std::to_string(ref.size()) + " bytes but " +
+                                                     std::string(dtype_name(dtype)) + to_string(shape) + " needs " +
+                                                     std::to_string(byte_size(shape, dtype)));
+    return TensorData(owner_, bytes_.data() + data_start_ + ref.offset(), ref.size());
+  }
+
+  Value read_value(const fb::Value& fv, size_t index) {
+    Value v;
+    v.name = fv.name()->str();
+    const std::string where = "value " + std::to_string(index) + " '" + v.name + "'";
+    v.dtype = read_dtype(fv.dtype(), where);
+    v.shape = read_shape(fv.shape(), where);
+    if (fv.constant()) v.constant = read_data(*fv.constant(), v.dtype, v.shape, where);
+    return v;
+  }
+
+  AttrValue read_attribute(const fb::Attribute& a, const std::string& node) {
+    const std::string where = node + ": attribute '" + a.name()->str() + "'";
+    auto need = [&](const void* field) { check(field != nullptr, where + ": its value is missing"); };
+    switch (a.type()) {
+      case fb::AttrType::Int: return a.i();
+      case fb::AttrType::Float: return a.f();
+      case fb::AttrType::String: need(a.s()); return a.s()->str();
+      case fb::AttrType::Ints: need(a.ints()); return std::vector<int64_t>(a.ints()->begin(), a.ints()->end());
+      case fb::AttrType::Floats: need(a.floats()); return std::vector<float>(a.floats()->begin(), a.floats()->end());
+      case fb::AttrType::Strings: {
+        need(a.strings());
+        std::vector<std::string> out;
+        for (const auto* s : *a.strings()) out.push_back(s->str());
+        return out;
+      }
+      case fb::AttrType::Tensor: {
+        need(a.tensor());
+        need(a.tensor()->data());
+        TensorAttr t;
+        t.dtype = read_dtype(a.tensor()->dtype(), where);
+        t.shape = read_shape(a.tensor()->shape(), where);
+        t.data = read_data(*a.tensor()->data(), t.dtype, t.shape, where);
+        return t;
+      }
+    }
+    throw Error(where + ": unknown attribute type code " + std::to_string(static_cast<int>(a.type())));
+  }
+
+  MetaValue read_meta(const fb::MetaEntry& m) {
+    const std::string where = "metadata '" + m.key()->str() + "'";
+    auto need = [&](const void* field) { check(field != nullptr, where + ": its value is missing"); };
+    switch (m.type()) {
+      case fb::MetaType::Int: return m.i();
+      case fb::MetaType::Float: return m.f();
+      case fb::MetaType::String: need(m.s()); return m.s()->str();
+      case fb::MetaType::Ints: need(m.ints()); return std::vector<int64_t>(m.ints()->begin(), m.ints()->end());
+      case fb::MetaType::Floats: need(m.floats()); return std::vector<double>(m.floats()->begin(), m.floats()->end());
+      case fb::MetaType::Strings: {
+        need(m.strings());
+        std::vector<std::string> out;
+        for (const auto* s : *m.strings()) out.push_back(s->str());
+        return out;
+      }
+    }
+    throw Error(where + ": unknown metadata type code " + std::to_string(static_cast<int>(m.type())));
+  }
+
+  std::shared_ptr<const void> owner_;
+  std::span<const std::byte> bytes_;
+  const fb::Model& model_;
+  size_t data_start_;
+};
+
+}  // namespace
+
+Graph parse_model(std::shared_ptr<const void> owner, std::span<const std::byte> bytes) {
+  check(bytes.size() >= 8, "not an OminiAdapt model file: only " + std::to_string(bytes.size()) + " bytes");
+  uint32_t fb_size = 0;
+  std::memcpy(&fb_size, bytes.data(), sizeof fb_size);
+  check(fb_size <= bytes.size() - sizeof fb_size,
+        "truncated model file: its header announces " + std::to_string(fb_size) + " bytes of graph, the file has " +
+            std::to_string(bytes.size()));
+  const auto* base = reinterpret_cast<const uint8_t*>(bytes.data());
+  check(flatbuffers::BufferHasIdentifier(base, fb::ModelIdentifier(), /*size_prefixed=*/true),
+        "not an OminiAdapt model file (identifier 'OMNI' missing)");
+  flatbuffers::Verifier verifier(base, sizeof fb_size + fb_size, /*max_depth=*/64, /*max_tables=*/10'000'000);
+  check(fb::VerifySizePrefixedModelBuffer(verifier), "corrupt model file: the graph section fails verification");
+  const fb::Model& model = *fb::GetSizePrefixedModel(base);
+  check(model.format_version() == kModelFormatVersion,
+        "unsupported model format version " + std::to_string(model.format_version()) + " (this build reads version " +
+            std::to_string(kModelFormatVersion) + ")");
+
+  const size_t data_start = (sizeof fb_size + fb_size + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
+  check(data_start <= bytes.size() && model.data_size() == bytes.size() - data_start,
+        "truncated or padded model file: the data section should hold " + std::to_string(model.data_size()) +
+            " bytes, the file has " + std::to_string(bytes.size() > data_start ? bytes.size() - data_start : 0));
+  check(reinterpret_cast<uintptr_t>(bytes.data() + data_start) % kTensorAlignment == 0,
+        "model bytes are not 64-byte aligned in memory");
+  const uint32_t crc = static_cast<uint32_t>(
+      crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(bytes.data() + data_start), model.data_size()));
+  check(crc == model.data_crc32(), "corrupt model file: the data section's checksum does not match");
+
+  Graph g = Reader(std::move(owner), bytes, model, data_start).read();
+  infer_shapes(g, ExistingShapes::kMustMatch);
+  return g;
+}
+
+Graph read_model_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  check(fd >= 0, "cannot open model file '" + path + "': " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw Error("'" + path + "' is not a regular file");
+  }
+  const size_t size = static_cast<size_t>(st.st_size);
+  if (size == 0) {
+    ::close(fd);
+    throw Error("model file '" + path + "' is empty");
+  }
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  check(map != MAP_FAILED, "cannot map model file '" + path + "': " + std::strerror(errno));
+  std::shared_ptr<const void> owner(map, [size](const void* p) { ::munmap(const_cast<void*>(p), size); });
+  try {
+    return parse_model(owner, std::span(static_cast<const std::byte*>(map), size));
+  } catch (const Error& e) {
+    throw Error("'" + path + "': " + e.what());
+  }
+}
+
+}  // namespace omni::graph

@@ -1,0 +1,73 @@
+// A kernel is a small struct of two functions over plain data (TFLite's registration style):
+//   prepare(PrepareContext) -- once, at load: read attributes, check dtypes, precompute,
+//                              prepack constant weights, say how much scratch run() needs;
+//   run(RunContext)         -- every run: compute, with no heap allocation.
+// Kernels register themselves with OMNI_REGISTER_KERNEL from their own .cpp file.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string_view>
+
+#include "omni/graph/graph.h"
+#include "omni/kernels/tensor_ref.h"
+
+namespace omni::kernels {
+
+// Per-node state made by prepare(); kernels derive from it for what they precompute.
+struct KernelState {
+  virtual ~KernelState() = default;
+  size_t scratch_bytes = 0;  // arena bytes run() may use as RunContext::scratch
+};
+
+class PrepareContext {
+ public:
+  PrepareContext(const graph::Graph& graph, const graph::Node& node) : graph_(graph), node_(node) {}
+
+  const graph::Node& node() const { return node_; }
+  const graph::Graph& graph() const { return graph_; }
+  size_t num_inputs() const { return node_.inputs.size(); }
+  size_t num_outputs() const { return node_.outputs.size(); }
+  bool has_input(size_t i) const { return node_.has_input(i); }
+  const graph::Value& input(size_t i) const { return graph_.value(node_.inputs.at(i)); }
+  const graph::Value& output(size_t i) const { return graph_.value(node_.outputs.at(i)); }
+  // Throws omni::Error "<node label>: <message>" unless `condition` holds.
+  void require(bool condition, const std::string& message) const;
+
+ private:
+  const graph::Graph& graph_;
+  const graph::Node& node_;
+};
+
+struct RunContext {
+  std::span<const TensorRef> inputs;  // an omitted optional input has data == nullptr
+  std::span<const TensorRef> outputs;
+  const KernelState* state = nullptr;
+  void* scratch = nullptr;  // state->scratch_bytes bytes, 64-byte aligned
+  int threads = 1;
+
+  template <typename S> const S& state_as() const { return static_cast<const S&>(*state); }
+};
+
+using PrepareFn = std::unique_ptr<KernelState> (*)(const PrepareContext&);
+using RunFn = void (*)(const RunContext&);
+// Whether a kernel takes this node (dtype, attributes, CPU features); null: takes every node.
+using SupportsFn = bool (*)(const PrepareContext&);
+
+struct Kernel {
+  std::string_view op;    // the op type it implements
+  std::string_view name;  // e.g. "ref", "conv_f32_winograd_avx512": shown in reports
+  int priority = 0;       // the registry picks the supported kernel of highest priority
+  PrepareFn prepare = nullptr;
+  RunFn run = nullptr;
+  SupportsFn supports = nullptr;
+};
+
+// The reference kernels' priority: every optimized kernel outranks it.
+inline constexpr int kReferencePriority = 0;
+
+// Default prepare for kernels that need no state.
+std::unique_ptr<KernelState> prepare_stateless(const PrepareContext&);
+
+}  // namespace omni::kernels

@@ -20,6 +20,11 @@ option(OMNI_BUILD_APPS "Build the command-line tools" ON)
 # Op schemas and kernels are declared with designated initializers that rely on member
 # defaults; GCC 12 would warn about every omitted member.
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+# GCC 12 reports `"literal" + std::string` as a -Wrestrict overlap at -O2 (GCC bug 105651,
+# fixed in GCC 13): a false positive in libstdc++'s own code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

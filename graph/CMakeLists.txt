@@ -15,6 +15,12 @@ file(GLOB OMNI_GRAPH_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ops/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/format/*.cpp)
-add_library(omni_graph OBJECT ${OMNI_GRAPH_SOURCES} ${OMNI_FBS_HEADER})
-target_include_directories(omni_graph PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(omni_graph PUBLIC omni_graph_headers PRIVATE flatbuffers::flatbuffers ZLIB::ZLIB)
+# The generated schema header, for the format code and for tests that hand-craft bad files.
+add_custom_target(omni_model_schema_header DEPENDS ${OMNI_FBS_HEADER})
+add_library(omni_model_schema INTERFACE)
+target_include_directories(omni_model_schema INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(omni_model_schema INTERFACE flatbuffers::flatbuffers)
+add_dependencies(omni_model_schema omni_model_schema_header)
+
+add_library(omni_graph OBJECT ${OMNI_GRAPH_SOURCES})
+target_link_libraries(omni_graph PUBLIC omni_graph_headers PRIVATE omni_model_schema ZLIB::ZLIB)

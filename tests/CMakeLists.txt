@@ -6,11 +6,38 @@ add_library(omni_test_support STATIC support/op_test.cpp)
 target_link_libraries(omni_test_support PUBLIC omni GTest::gtest)
 target_include_directories(omni_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
-file(GLOB_RECURSE OMNI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-foreach(source ${OMNI_TEST_SOURCES})
+# omni_add_test(SOURCE [extra libraries...])
+function(omni_add_test source)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE omni_test_support GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE omni_test_support GTest::gtest_main ${ARGN})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+foreach(area graph kernels runtime tools)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
+  foreach(source ${sources})
+    omni_add_test(${source})
+  endforeach()
 endforeach()
+
+# Areas that need the ONNX converter have their own CMakeLists.
+if(TARGET omni_onnx)
+  foreach(area converters conformance)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+      add_subdirectory(${area})
+    endif()
+  endforeach()
+endif()
+
+# The loader tests hand-craft files with the generated schema.
+target_link_libraries(model_file_test PRIVATE omni_model_schema ZLIB::ZLIB)
+# The planner is internal to the runtime; its test reaches into runtime/src.
+target_include_directories(memory_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+target_sources(c_api_test PRIVATE runtime/c_api_compiles.c)
+
+# The command-line tools, driven as a user would.
+add_test(NAME cli.omni_run
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
+set_tests_properties(cli.omni_run PROPERTIES LABELS cli)

@@ -50,8 +50,9 @@ void validate(const Graph& g) {
     }
   }
   for (ValueId id : g.inputs) {
-    define(id, -1, "graph input");
+    check_value_id(g, id, "graph input");
     check(!g.values[id].is_constant(), "graph input '" + g.values[id].name + "' must not be a constant");
+    define(id, -1, "graph input");
   }
   for (size_t n = 0; n < g.nodes.size(); ++n) {
     const Node& node = g.nodes[n];

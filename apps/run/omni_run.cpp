@@ -1,0 +1,218 @@
+// omni-run: runs a model file on given or random inputs, writes the outputs as .npy files and
+// prints per-run latency and the arena size.
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "omni/npy.h"
+#include "omni/omni.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: omni-run MODEL.omni [options]
+
+Runs a model, writes each output as DIR/NAME.npy and prints latency and memory.
+
+options:
+  --input NAME=FILE.npy  feed input NAME from a .npy file (repeatable)
+  --random-inputs        fill every input not given by --input with random data:
+                         float32 uniform in [-1, 1), integers 0, bool false
+  --seed N               seed for --random-inputs (default 0)
+  --output-dir DIR       write outputs to DIR/NAME.npy (DIR is created; characters of
+                         NAME other than letters, digits, '.', '_' and '-' become '_')
+  --runs N               timed runs after one warm-up run (default 10)
+  --threads N            threads for run() (default 1)
+  --reference            use the reference kernels only (the oracle; slow)
+  --steps                list each step with the kernel chosen for it
+  -h, --help             show this help
+)";
+
+struct Options {
+  std::string model;
+  std::vector<std::pair<std::string, std::string>> inputs;
+  bool random_inputs = false;
+  uint32_t seed = 0;
+  std::string output_dir;
+  int runs = 10;
+  omni::SessionOptions session;
+  bool list_steps = false;
+};
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::fprintf(stderr, "omni-run: %s\n(see omni-run --help)\n", message.c_str());
+  std::exit(2);
+}
+
+long parse_int(const std::string& flag, const char* text, long lo, long hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text, &end, 10);
+  if (errno || end == text || *end || v < lo || v > hi) {
+    usage_error(flag + " takes an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + text + "'");
+  }
+  return v;
+}
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* {
+      if (i + 1 >= argc) usage_error(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a == "--input") {
+      const std::string v = next();
+      const size_t eq = v.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) usage_error("--input takes NAME=FILE.npy, got '" + v + "'");
+      o.inputs.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+    } else if (a == "--random-inputs") {
+      o.random_inputs = true;
+    } else if (a == "--seed") {
+      o.seed = static_cast<uint32_t>(parse_int(a, next(), 0, UINT32_MAX));
+    } else if (a == "--output-dir") {
+      o.output_dir = next();
+    } else if (a == "--runs") {
+      o.runs = static_cast<int>(parse_int(a, next(), 1, 1'000'000));
+    } else if (a == "--threads") {
+      o.session.threads = static_cast<int>(parse_int(a, next(), 1, 256));
+    } else if (a == "--reference") {
+      o.session.kernels = omni::KernelChoice::kReference;
+    } else if (a == "--steps") {
+      o.list_steps = true;
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option '" + a + "'");
+    } else if (o.model.empty()) {
+      o.model = a;
+    } else {
+      usage_error("more than one model given ('" + o.model + "', '" + a + "')");
+    }
+  }
+  if (o.model.empty()) usage_error("no model file given");
+  return o;
+}
+
+std::string shape_text(std::span<const int64_t> shape) {
+  std::string s = "[";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+void fill_random(const omni::TensorView& t, std::mt19937& rng) {
+  if (t.dtype() == omni::DType::kFloat32) {
+    std::uniform_real_distribution<float> dist(-1.0f, 1.0f);
+    for (float& x : t.values<float>()) x = dist(rng);
+  } else {
+    std::memset(t.data(), 0, t.bytes());
+  }
+}
+
+void feed(const omni::TensorView& t, const std::string& path) {
+  const omni::NpyArray a = omni::read_npy(path);
+  const std::vector<int64_t> want(t.shape().begin(), t.shape().end());
+  omni::check(a.dtype == t.dtype() && a.shape == want,
+              "input '" + std::string(t.name()) + "' is " + std::string(omni::dtype_name(t.dtype())) + shape_text(want) +
+                  ", but '" + path + "' holds " + std::string(omni::dtype_name(a.dtype)) + shape_text(a.shape));
+  std::memcpy(t.data(), a.data.data(), a.data.size());
+}
+
+std::string file_name_for(std::string_view name) {
+  std::string s(name);
+  for (char& c : s) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_' && c != '-') c = '_';
+  }
+  if (s.empty() || s == "." || s == "..") s = "_" + s;
+  return s;
+}
+
+int run(const Options& o) {
+  omni::Session session = omni::Session::load(o.model, o.session);
+
+  std::map<std::string, std::string> given(o.inputs.begin(), o.inputs.end());
+  std::mt19937 rng(o.seed);
+  std::vector<std::string> missing;
+  for (size_t i = 0; i < session.num_inputs(); ++i) {
+    const omni::TensorView t = session.input(i);
+    auto it = given.find(std::string(t.name()));
+    if (it != given.end()) {
+      feed(t, it->second);
+      given.erase(it);
+    } else if (o.random_inputs) {
+      fill_random(t, rng);
+    } else {
+      missing.push_back(std::string(t.name()) + " " + std::string(omni::dtype_name(t.dtype())) + shape_text(t.shape()));
+    }
+  }
+  if (!given.empty()) session.input(given.begin()->first);  // throws, naming the model's inputs
+  if (!missing.empty()) {
+    std::string list;
+    for (const auto& m : missing) list += "\n  " + m;
+    throw omni::Error("no data for these inputs (give --input NAME=FILE.npy or --random-inputs):" + list);
+  }
+
+  if (o.list_steps) {
+    for (const omni::StepInfo& s : session.steps()) std::printf("  %-40s %s\n", s.node.c_str(), s.kernel.c_str());
+  }
+
+  using clock = std::chrono::steady_clock;
+  auto ms_since = [](clock::time_point t0) { return std::chrono::duration<double, std::milli>(clock::now() - t0).count(); };
+  auto t0 = clock::now();
+  session.run();
+  const double warmup_ms = ms_since(t0);
+  std::vector<double> times;
+  for (int r = 0; r < o.runs; ++r) {
+    t0 = clock::now();
+    session.run();
+    times.push_back(ms_since(t0));
+  }
+  std::sort(times.begin(), times.end());
+  auto quantile = [&](double q) { return times[std::min(times.size() - 1, static_cast<size_t>(q * (times.size() - 1) + 0.5))]; };
+
+  std::printf("model: %s  (%zu steps, %d thread%s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
+              o.session.threads == 1 ? "" : "s");
+  for (size_t i = 0; i < session.num_outputs(); ++i) {
+    const omni::TensorView t = session.output(i);
+    std::printf("output %s: %s%s", std::string(t.name()).c_str(), std::string(omni::dtype_name(t.dtype())).c_str(),
+                shape_text(t.shape()).c_str());
+    if (t.dtype() == omni::DType::kFloat32 && t.numel()) {
+      const auto v = t.values<const float>();
+      std::printf("  first values:");
+      for (size_t k = 0; k < std::min<size_t>(6, v.size()); ++k) std::printf(" %.6g", v[k]);
+    }
+    std::printf("\n");
+    if (!o.output_dir.empty()) {
+      std::filesystem::create_directories(o.output_dir);
+      const std::string path = (std::filesystem::path(o.output_dir) / (file_name_for(t.name()) + ".npy")).string();
+      omni::write_npy(path, t.dtype(), std::vector<int64_t>(t.shape().begin(), t.shape().end()), t.data());
+      std::printf("  wrote %s\n", path.c_str());
+    }
+  }
+  std::printf("latency over %d runs: median %.3f ms, min %.3f ms, p99 %.3f ms (warm-up run %.3f ms)\n", o.runs,
+              quantile(0.5), times.front(), quantile(0.99), warmup_ms);
+  std::printf("arena: %zu bytes (%zu bytes if no buffer were reused)\n", session.arena_bytes(), session.unshared_bytes());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parse_args(argc, argv);
+  try {
+    return run(options);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "omni-run: error: %s\n", e.what());
+    return 1;
+  }
+}

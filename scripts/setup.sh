@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs (only the missing ones), then configures and
+# builds into build/ (binaries in build/bin/). Idempotent: a second run only rebuilds.
+#   ./scripts/setup.sh              # install + configure + build
+#   OMNI_BUILD_TYPE=Debug ./scripts/setup.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  cmake ninja-build g++ pkg-config git
+  libeigen3-dev libflatbuffers-dev flatbuffers-compiler zlib1g-dev
+  libopencv-dev libgtest-dev libbenchmark-dev
+  libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+BUILD_DIR=${OMNI_BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="${OMNI_BUILD_TYPE:-Release}" > /dev/null
+echo "setup: building in $BUILD_DIR/ ..."
+cmake --build "$BUILD_DIR" -j "$(nproc)"

@@ -1,0 +1,104 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "omni/graph/graph.h"
+#include "omni/graph/model_file.h"
+#include "omni/omni.h"
+#include "op_test.h"
+
+namespace omni {
+namespace {
+
+using graph::Graph;
+using graph::ValueId;
+
+// x -> Relu -> Relu -> ... (n times) -> y, on [4, 256] floats.
+Graph relu_chain(int n) {
+  Graph g;
+  ValueId v = g.add_input("x", DType::kFloat32, {4, 256});
+  for (int i = 0; i < n; ++i) {
+    const ValueId out = g.add_value(i + 1 == n ? "y" : "t" + std::to_string(i), DType::kFloat32, {});
+    g.add_node("Relu", {v}, {out});
+    v = out;
+  }
+  g.outputs = {v};
+  return g;
+}
+
+TEST(Session, RunsAChainAndReusesBuffers) {
+  Session s = Session::from_graph(relu_chain(6));
+  ASSERT_EQ(s.num_inputs(), 1u);
+  auto x = s.input("x").values<float>();
+  for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<float>(i % 7) - 3.0f;
+  s.run();
+  auto y = s.output("y").values<const float>();
+  for (size_t i = 0; i < y.size(); ++i) ASSERT_EQ(y[i], std::max(0.0f, static_cast<float>(i % 7) - 3.0f));
+  // 7 buffers of 4 KiB if nothing were shared; a chain needs two at a time.
+  EXPECT_EQ(s.unshared_bytes(), 7u * 4096u);
+  EXPECT_EQ(s.arena_bytes(), 2u * 4096u);
+}
+
+TEST(Session, NamesTheKnownInputsOnAWrongName) {
+  Session s = Session::from_graph(relu_chain(1));
+  try {
+    s.input("images");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no input named 'images' (it has: x)"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(s.output(3), Error);
+  EXPECT_THROW(s.input("x").values<int64_t>(), Error);
+}
+
+TEST(Session, RejectsBadOptions) {
+  SessionOptions o;
+  o.threads = 0;
+  EXPECT_THROW(Session::from_graph(relu_chain(1), o), Error);
+}
+
+TEST(Session, OutputThatIsAConstantOrAnInputIsReadable) {
+  Graph g;
+  const ValueId x = g.add_input("x", DType::kFloat32, {2});
+  const std::vector<float> c = {5.0f, 6.0f};
+  const ValueId k = g.add_constant<float>("k", {2}, c);
+  g.outputs = {x, k};
+  Session s = Session::from_graph(std::move(g));
+  s.input(0).values<float>()[1] = 9.0f;
+  s.run();
+  EXPECT_EQ(s.output("x").values<const float>()[1], 9.0f);
+  EXPECT_EQ(s.output("k").values<const float>()[0], 5.0f);
+}
+
+TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
+  Graph g = relu_chain(2);
+  g.metadata["producer"] = std::string("session_test");
+  const std::string path = ::testing::TempDir() + "/chain.omni";
+  graph::infer_shapes(g);
+  graph::write_model_file(g, path);
+  Session s = Session::load(path);
+  EXPECT_EQ(std::get<std::string>(s.metadata().at("producer")), "session_test");
+  ASSERT_EQ(s.steps().size(), 2u);
+  EXPECT_EQ(s.steps()[0].kernel, "ref");
+  EXPECT_NE(s.steps()[0].node.find("Relu"), std::string::npos);
+  std::filesystem::remove(path);
+}
+
+TEST(Session, IsBitwiseIdenticalAcrossRunsAndThreadCounts) {
+  auto run_with = [](int threads) {
+    SessionOptions o;
+    o.threads = threads;
+    Session s = Session::from_graph(relu_chain(3), o);
+    const auto in = testing::random_floats(4 * 256, 3);
+    std::copy(in.begin(), in.end(), s.input(0).values<float>().begin());
+    s.run();
+    s.run();
+    auto y = s.output(0).values<const float>();
+    return std::vector<float>(y.begin(), y.end());
+  };
+  const auto one = run_with(1);
+  EXPECT_EQ(0, std::memcmp(one.data(), run_with(2).data(), one.size() * sizeof(float)));
+}
+
+}  // namespace
+}  // namespace omni

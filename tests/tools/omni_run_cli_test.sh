@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# omni-run and omni-demo-model as a user meets them: help, a real run, bad files, bad flags.
+# usage: omni_run_cli_test.sh OMNI_RUN OMNI_DEMO_MODEL
+set -u
+RUN=$1
+DEMO=$2
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+# expect CODE PATTERN -- command...: the exit code is CODE and the output matches PATTERN.
+expect() {
+  local code=$1 pattern=$2
+  shift 3
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  [ "$rc" -eq "$code" ] || fail "'$*' exited $rc, expected $code; output: $out"
+  echo "$out" | grep -qE -- "$pattern" || fail "'$*' output lacks /$pattern/: $out"
+}
+
+expect 0 "usage: omni-run" -- "$RUN" --help
+expect 0 "usage: omni-demo-model" -- "$DEMO" --help
+expect 2 "no model file given" -- "$RUN"
+expect 2 "unknown option '--bogus'" -- "$RUN" x.omni --bogus
+expect 2 "--threads takes an integer" -- "$RUN" x.omni --threads zero
+expect 2 "no output file" -- "$DEMO"
+
+expect 0 "wrote $T/demo.omni" -- "$DEMO" -o "$T/demo.omni" --size 32
+expect 0 "latency over 5 runs: median" -- "$RUN" "$T/demo.omni" --random-inputs --runs 5 --output-dir "$T/out1"
+[ -f "$T/out1/probabilities.npy" ] || fail "no probabilities.npy written"
+grep -q "'shape': (1, 10)" "$T/out1/probabilities.npy" || fail "probabilities.npy does not have shape (1, 10)"
+expect 0 "arena: [0-9]+ bytes" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --threads 2 --output-dir "$T/out2"
+cmp -s "$T/out1/probabilities.npy" "$T/out2/probabilities.npy" || fail "1 and 2 threads gave different outputs"
+
+expect 1 "no data for these inputs" -- "$RUN" "$T/demo.omni"
+expect 1 "input 'image' is float32\[1, 3, 32, 32\], but .* holds float32\[1, 10\]" -- \
+  "$RUN" "$T/demo.omni" --input "image=$T/out1/probabilities.npy"
+expect 1 "no input named 'img'" -- "$RUN" "$T/demo.omni" --input "img=$T/out1/probabilities.npy"
+expect 1 "cannot open model file" -- "$RUN" "$T/missing.omni"
+
+head -c 300 "$T/demo.omni" > "$T/truncated.omni"
+expect 1 "truncated" -- "$RUN" "$T/truncated.omni" --random-inputs
+head -c 4096 /dev/urandom > "$T/garbage.omni"
+expect 1 "error: " -- "$RUN" "$T/garbage.omni" --random-inputs
+size=$(stat -c %s "$T/demo.omni")
+cp "$T/demo.omni" "$T/flipped.omni"
+printf '\xff' | dd of="$T/flipped.omni" bs=1 seek=$((size - 100)) conv=notrunc status=none
+expect 1 "checksum" -- "$RUN" "$T/flipped.omni" --random-inputs
+
+if [ "$failures" -eq 0 ]; then echo "omni-run CLI: all checks passed"; else echo "omni-run CLI: $failures failed"; exit 1; fi

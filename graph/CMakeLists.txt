@@ -14,7 +14,8 @@ add_custom_command(
 file(GLOB OMNI_GRAPH_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ops/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/format/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/format/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/passes/*.cpp)
 # The generated schema header, for the format code and for tests that hand-craft bad files.
 add_custom_target(omni_model_schema_header DEPENDS ${OMNI_FBS_HEADER})
 add_library(omni_model_schema INTERFACE)

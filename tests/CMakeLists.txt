@@ -15,7 +15,7 @@ function(omni_add_test source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
-foreach(area graph kernels runtime tools)
+foreach(area graph kernels passes runtime tools)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
   foreach(source ${sources})
     omni_add_test(${source})

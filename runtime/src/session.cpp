@@ -1,5 +1,6 @@
 // Session: load once (schedule, kernel choice, prepack, memory plan), then run() walks a
 // flat list of prepared steps over one arena.
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 
@@ -60,11 +61,17 @@ void Session::Impl::plan(const SessionOptions& options) {
     request_of[id] = requests.size();
     requests.push_back({graph::byte_size(graph.value(id).shape, graph.value(id).dtype), t, t});
   };
-  for (graph::ValueId id : graph.inputs) request(id, 0);
+  // Inputs stay untouched by run(): the caller may write them once and run many times.
+  for (graph::ValueId id : graph.inputs) {
+    request(id, 0);
+    requests.back().last_step = end_time;
+  }
   for (size_t k = 0; k < order.size(); ++k) {
     const graph::Node& node = graph.nodes[order[k]];
     for (graph::ValueId id : node.inputs) {
-      if (id != graph::kNoValue && request_of[id] != kUnplanned) requests[request_of[id]].last_step = k + 1;
+      if (id == graph::kNoValue || request_of[id] == kUnplanned) continue;
+      size_t& last = requests[request_of[id]].last_step;
+      last = std::max(last, k + 1);
     }
     for (graph::ValueId id : node.outputs) request(id, k + 1);
   }

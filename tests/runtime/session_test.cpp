@@ -34,9 +34,21 @@ TEST(Session, RunsAChainAndReusesBuffers) {
   s.run();
   auto y = s.output("y").values<const float>();
   for (size_t i = 0; i < y.size(); ++i) ASSERT_EQ(y[i], std::max(0.0f, static_cast<float>(i % 7) - 3.0f));
-  // 7 buffers of 4 KiB if nothing were shared; a chain needs two at a time.
+  // 7 buffers of 4 KiB if nothing were shared; the input stays, and the chain needs two more.
   EXPECT_EQ(s.unshared_bytes(), 7u * 4096u);
-  EXPECT_EQ(s.arena_bytes(), 2u * 4096u);
+  EXPECT_EQ(s.arena_bytes(), 3u * 4096u);
+}
+
+TEST(Session, RunDoesNotClobberItsInputs) {
+  Session s = Session::from_graph(relu_chain(5));
+  auto x = s.input("x").values<float>();
+  const auto in = testing::random_floats(x.size(), 11);
+  std::copy(in.begin(), in.end(), x.begin());
+  s.run();
+  const auto y1 = std::vector<float>(s.output(0).values<const float>().begin(), s.output(0).values<const float>().end());
+  EXPECT_TRUE(std::equal(in.begin(), in.end(), x.begin()));
+  s.run();
+  EXPECT_TRUE(std::equal(y1.begin(), y1.end(), s.output(0).values<const float>().begin()));
 }
 
 TEST(Session, NamesTheKnownInputsOnAWrongName) {

@@ -61,15 +61,30 @@ std::vector<Tensor> OpTest::run(size_t num_outputs, SessionOptions options) {
     TensorView view = session.input(fed++);
     if (!in.tensor->bytes.empty()) std::memcpy(view.data(), in.tensor->bytes.data(), in.tensor->bytes.size());
   }
+  auto read_outputs = [&] {
+    std::vector<Tensor> outs;
+    for (size_t i = 0; i < session.num_outputs(); ++i) {
+      TensorView v = session.output(i);
+      Tensor t{v.dtype(), Shape(v.shape().begin(), v.shape().end()), std::vector<uint8_t>(v.bytes())};
+      if (v.bytes()) std::memcpy(t.bytes.data(), v.data(), v.bytes());
+      outs.push_back(std::move(t));
+    }
+    return outs;
+  };
   session.run();
-  std::vector<Tensor> outs;
+  const std::vector<Tensor> first = read_outputs();
+  // A kernel must write every output element on every run: poison the outputs and run
+  // again; the results must be bitwise the same.
   for (size_t i = 0; i < session.num_outputs(); ++i) {
     TensorView v = session.output(i);
-    Tensor t{v.dtype(), Shape(v.shape().begin(), v.shape().end()), std::vector<uint8_t>(v.bytes())};
-    if (v.bytes()) std::memcpy(t.bytes.data(), v.data(), v.bytes());
-    outs.push_back(std::move(t));
+    if (v.bytes()) std::memset(v.data(), 0xA5, v.bytes());
   }
-  return outs;
+  session.run();
+  std::vector<Tensor> second = read_outputs();
+  for (size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].bytes, second[i].bytes) << op_ << ": output " << i << " differs between two runs";
+  }
+  return second;
 }
 
 std::vector<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {

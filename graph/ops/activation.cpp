@@ -1,4 +1,4 @@
-// Unary float activations: the output has the input's dtype and shape.
+// Unary activations and elementwise math: the output has the input's dtype and shape.
 #include "omni/graph/op_schema.h"
 
 namespace omni::graph {
@@ -9,8 +9,39 @@ void infer_float_unary(InferContext& ctx) {
   infer_same_as_input0(ctx);
 }
 
+void infer_neg(InferContext& ctx) {
+  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32});
+  infer_same_as_input0(ctx);
+}
+
+// Clip's min/max are optional inputs (opset 11+); ours must be constant float32 scalars of
+// shape [] (ONNX) or [1] (what some exporters write), so the kernel reads them once.
+void infer_clip(InferContext& ctx) {
+  ctx.require_dtype(0, {DType::kFloat32});
+  for (size_t i : {size_t{1}, size_t{2}}) {
+    if (!ctx.has_input(i)) continue;
+    ctx.constant_float_scalar(i);
+    ctx.require(ctx.input_shape(i).size() <= 1, std::string(i == 1 ? "min" : "max") + " must be a scalar, got shape " +
+                                                    to_string(ctx.input_shape(i)));
+  }
+  infer_same_as_input0(ctx);
+}
+
 }  // namespace
 
 OMNI_REGISTER_OP(relu, {.op = "Relu", .infer = infer_float_unary});
+OMNI_REGISTER_OP(leaky_relu, {.op = "LeakyRelu", .attrs = {{"alpha", AttrType::kFloat, 0.01f}}, .infer = infer_float_unary});
+OMNI_REGISTER_OP(sigmoid, {.op = "Sigmoid", .infer = infer_float_unary});
+OMNI_REGISTER_OP(hard_sigmoid, {.op = "HardSigmoid",
+                                .attrs = {{"alpha", AttrType::kFloat, 0.2f}, {"beta", AttrType::kFloat, 0.5f}},
+                                .infer = infer_float_unary});
+OMNI_REGISTER_OP(hard_swish, {.op = "HardSwish", .infer = infer_float_unary});
+OMNI_REGISTER_OP(tanh, {.op = "Tanh", .infer = infer_float_unary});
+OMNI_REGISTER_OP(erf, {.op = "Erf", .infer = infer_float_unary});
+OMNI_REGISTER_OP(exp, {.op = "Exp", .infer = infer_float_unary});
+OMNI_REGISTER_OP(neg, {.op = "Neg", .infer = infer_neg});
+OMNI_REGISTER_OP(reciprocal, {.op = "Reciprocal", .infer = infer_float_unary});
+OMNI_REGISTER_OP(sqrt, {.op = "Sqrt", .infer = infer_float_unary});
+OMNI_REGISTER_OP(clip, {.op = "Clip", .min_inputs = 1, .max_inputs = 3, .infer = infer_clip});
 
 }  // namespace omni::graph

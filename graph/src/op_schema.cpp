@@ -44,7 +44,7 @@ std::vector<int64_t> InferContext::constant_ints(size_t i) const {
   const int64_t n = numel(v.shape);
   std::vector<int64_t> out(static_cast<size_t>(n));
   if (v.dtype == DType::kInt64) {
-    std::memcpy(out.data(), v.constant->data(), out.size() * sizeof(int64_t));
+    if (n) std::memcpy(out.data(), v.constant->data(), out.size() * sizeof(int64_t));
   } else if (v.dtype == DType::kInt32) {
     for (int64_t k = 0; k < n; ++k) out[k] = v.constant->as<int32_t>()[k];
   } else {

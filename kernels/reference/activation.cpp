@@ -1,23 +1,123 @@
-// Reference kernels for unary float activations.
+// Reference kernels for unary activations and elementwise math: float32 loops, plus Neg on
+// int64/int32. NaN inputs give NaN outputs (every formula below keeps them).
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <type_traits>
 
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
 namespace {
 
-template <float (*F)(float)>
-void run_unary(const RunContext& ctx) {
+// An op's scalar parameters, read once at prepare from attributes or constant inputs.
+struct ActivationParams : KernelState {
+  float alpha = 0.0f;
+  float beta = 0.0f;
+};
+
+using ActivationFn = float (*)(float, const ActivationParams&);
+
+template <ActivationFn F>
+void run_activation(const RunContext& ctx) {
+  const auto& params = ctx.state_as<ActivationParams>();
   const float* x = ctx.inputs[0].as<const float>();
   float* y = ctx.outputs[0].as<float>();
   const int64_t n = ctx.outputs[0].numel;
-  for (int64_t i = 0; i < n; ++i) y[i] = F(x[i]);
+  for (int64_t i = 0; i < n; ++i) y[i] = F(x[i], params);
 }
 
-float relu(float x) { return std::max(x, 0.0f); }
+std::unique_ptr<KernelState> prepare_no_params(const PrepareContext&) { return std::make_unique<ActivationParams>(); }
+
+// Defaults repeat the schema's (graph/ops/activation.cpp): an absent attribute takes them.
+std::unique_ptr<KernelState> prepare_leaky_relu(const PrepareContext& ctx) {
+  auto params = std::make_unique<ActivationParams>();
+  params->alpha = ctx.node().attr_float("alpha", 0.01f);
+  return params;
+}
+
+std::unique_ptr<KernelState> prepare_hard_sigmoid(const PrepareContext& ctx) {
+  auto params = std::make_unique<ActivationParams>();
+  params->alpha = ctx.node().attr_float("alpha", 0.2f);
+  params->beta = ctx.node().attr_float("beta", 0.5f);
+  return params;
+}
+
+// alpha = min, beta = max; an absent bound is infinite, so one clamp serves every case.
+std::unique_ptr<KernelState> prepare_clip(const PrepareContext& ctx) {
+  auto bound = [&](size_t i, float absent) {
+    if (!ctx.has_input(i)) return absent;
+    const graph::Value& v = ctx.input(i);
+    ctx.require(v.is_constant() && v.dtype == DType::kFloat32 && graph::numel(v.shape) == 1,
+                "Clip's " + std::string(i == 1 ? "min" : "max") + " must be a constant float32 scalar");
+    return v.constant->as<float>()[0];
+  };
+  auto params = std::make_unique<ActivationParams>();
+  params->alpha = bound(1, -std::numeric_limits<float>::infinity());
+  params->beta = bound(2, std::numeric_limits<float>::infinity());
+  return params;
+}
+
+// max(v, 0) then min(., 1), in this argument order, so that a NaN v stays NaN.
+float clamp_unit(float v) { return std::min(std::max(v, 0.0f), 1.0f); }
+
+float relu(float x, const ActivationParams&) { return std::max(x, 0.0f); }
+float leaky_relu(float x, const ActivationParams& p) { return x < 0.0f ? p.alpha * x : x; }
+float sigmoid(float x, const ActivationParams&) { return 1.0f / (1.0f + std::exp(-x)); }
+float hard_sigmoid(float x, const ActivationParams& p) { return clamp_unit(p.alpha * x + p.beta); }
+float hard_swish(float x, const ActivationParams&) { return x * clamp_unit(x * (1.0f / 6.0f) + 0.5f); }
+float float_tanh(float x, const ActivationParams&) { return std::tanh(x); }
+float float_erf(float x, const ActivationParams&) { return std::erf(x); }
+float float_exp(float x, const ActivationParams&) { return std::exp(x); }
+float reciprocal(float x, const ActivationParams&) { return 1.0f / x; }
+float float_sqrt(float x, const ActivationParams&) { return std::sqrt(x); }
+// Lower bound first, then upper: with min > max every element becomes max (ONNX, numpy.clip).
+float clip(float x, const ActivationParams& p) {
+  const float at_least_min = x < p.alpha ? p.alpha : x;
+  return at_least_min > p.beta ? p.beta : at_least_min;
+}
+
+template <typename T>
+void negate(const RunContext& ctx) {
+  const T* x = ctx.inputs[0].as<const T>();
+  T* y = ctx.outputs[0].as<T>();
+  const int64_t n = ctx.outputs[0].numel;
+  for (int64_t i = 0; i < n; ++i) {
+    if constexpr (std::is_integral_v<T>) {
+      // Two's-complement wrap (-INT_MIN == INT_MIN) instead of signed-overflow UB.
+      using U = std::make_unsigned_t<T>;
+      y[i] = static_cast<T>(U{0} - static_cast<U>(x[i]));
+    } else {
+      y[i] = -x[i];
+    }
+  }
+}
+
+void run_neg(const RunContext& ctx) {
+  switch (ctx.inputs[0].dtype) {
+    case DType::kInt64: return negate<int64_t>(ctx);
+    case DType::kInt32: return negate<int32_t>(ctx);
+    default: return negate<float>(ctx);  // shape inference admits only float32 besides
+  }
+}
 
 }  // namespace
 
-OMNI_REGISTER_KERNEL(relu_ref, {.op = "Relu", .name = "ref", .prepare = prepare_stateless, .run = run_unary<relu>});
+OMNI_REGISTER_KERNEL(relu_ref, {.op = "Relu", .name = "ref", .prepare = prepare_no_params, .run = run_activation<relu>});
+OMNI_REGISTER_KERNEL(leaky_relu_ref,
+                     {.op = "LeakyRelu", .name = "ref", .prepare = prepare_leaky_relu, .run = run_activation<leaky_relu>});
+OMNI_REGISTER_KERNEL(sigmoid_ref, {.op = "Sigmoid", .name = "ref", .prepare = prepare_no_params, .run = run_activation<sigmoid>});
+OMNI_REGISTER_KERNEL(hard_sigmoid_ref, {.op = "HardSigmoid", .name = "ref", .prepare = prepare_hard_sigmoid,
+                                        .run = run_activation<hard_sigmoid>});
+OMNI_REGISTER_KERNEL(hard_swish_ref,
+                     {.op = "HardSwish", .name = "ref", .prepare = prepare_no_params, .run = run_activation<hard_swish>});
+OMNI_REGISTER_KERNEL(tanh_ref, {.op = "Tanh", .name = "ref", .prepare = prepare_no_params, .run = run_activation<float_tanh>});
+OMNI_REGISTER_KERNEL(erf_ref, {.op = "Erf", .name = "ref", .prepare = prepare_no_params, .run = run_activation<float_erf>});
+OMNI_REGISTER_KERNEL(exp_ref, {.op = "Exp", .name = "ref", .prepare = prepare_no_params, .run = run_activation<float_exp>});
+OMNI_REGISTER_KERNEL(neg_ref, {.op = "Neg", .name = "ref", .prepare = prepare_stateless, .run = run_neg});
+OMNI_REGISTER_KERNEL(reciprocal_ref,
+                     {.op = "Reciprocal", .name = "ref", .prepare = prepare_no_params, .run = run_activation<reciprocal>});
+OMNI_REGISTER_KERNEL(sqrt_ref, {.op = "Sqrt", .name = "ref", .prepare = prepare_no_params, .run = run_activation<float_sqrt>});
+OMNI_REGISTER_KERNEL(clip_ref, {.op = "Clip", .name = "ref", .prepare = prepare_clip, .run = run_activation<clip>});
 
 }  // namespace omni::kernels

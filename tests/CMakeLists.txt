@@ -38,6 +38,8 @@ target_include_directories(memory_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/run
 target_sources(c_api_test PRIVATE runtime/c_api_compiles.c)
 
 # The command-line tools, driven as a user would.
-add_test(NAME cli.omni_run
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
-set_tests_properties(cli.omni_run PROPERTIES LABELS cli)
+if(TARGET omni-run)
+  add_test(NAME cli.omni_run
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
+  set_tests_properties(cli.omni_run PROPERTIES LABELS cli)
+endif()

@@ -1,0 +1,214 @@
+// omni-convert: ONNX model -> .omni model file (convert, optimize, write atomically).
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "omni/graph/model_file.h"
+#include "omni/onnx_import/convert.h"
+#include "omni/onnx_import/optimize.h"
+
+namespace {
+
+constexpr const char* kHelp = R"(Usage: omni-convert IN.onnx -o OUT.omni [options]
+
+Converts an ONNX model (default-domain opsets 1 to 17) into an OminiAdapt model file:
+initializers become constants, graph inputs and outputs keep their names, every node is
+brought to the opset-17 form of our IR, shapes are inferred and checked, the graph passes
+run, and the file is written atomically (on any error no output file is left).
+
+Options:
+  -o, --output OUT.omni          the model file to write (required)
+  --input-shape NAME=D0,D1,...   the static shape of graph input NAME, for inputs declared
+                                 with dynamic dims (e.g. --input-shape images=1,3,224,224;
+                                 "NAME=" is a scalar); repeat for several inputs
+  --no-optimize                  write the converted graph without running the graph passes
+  --report                       print the ONNX model's producer, opset and graph name, the
+                                 op counts before and after the passes, the passes that
+                                 fired, and the metadata written
+  -h, --help                     print this help and exit
+
+Ops without a schema in our op set, legacy op versions, unsupported dtypes or attribute
+kinds, dynamic input dims and external data outside the model's folder are refused with a
+message naming them (every unsupported op type and its nodes, in one message).
+
+Exit status: 0 on success, 1 if the model cannot be converted (the reason on stderr),
+2 for a usage error.
+)";
+
+struct UsageError {
+  std::string message;
+};
+
+struct Args {
+  std::string input;
+  std::string output;
+  bool optimize = true;
+  bool report = false;
+  omni::onnx_import::ConvertOptions options;
+};
+
+omni::graph::Shape parse_dims(std::string_view text, const std::string& flag_value) {
+  omni::graph::Shape shape;
+  if (text.empty()) return shape;  // a scalar
+  size_t start = 0;
+  while (true) {
+    const size_t comma = text.find(',', start);
+    const std::string_view part = text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    int64_t dim = -1;
+    const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), dim);
+    if (ec != std::errc() || end != part.data() + part.size() || part.empty() || dim < 0) {
+      throw UsageError{"--input-shape " + flag_value + ": '" + std::string(part) + "' is not a dimension (a non-negative integer)"};
+    }
+    shape.push_back(dim);
+    if (comma == std::string_view::npos) return shape;
+    start = comma + 1;
+  }
+}
+
+void add_input_shape(Args& args, const std::string& value) {
+  const size_t eq = value.rfind('=');
+  if (eq == std::string::npos || eq == 0) throw UsageError{"--input-shape wants NAME=D0,D1,..., got '" + value + "'"};
+  const std::string name = value.substr(0, eq);
+  if (args.options.input_shapes.count(name)) throw UsageError{"--input-shape " + name + " is given twice"};
+  args.options.input_shapes[name] = parse_dims(std::string_view(value).substr(eq + 1), value);
+}
+
+// Returns nullopt for --help.
+std::optional<Args> parse_args(int argc, char** argv) {
+  Args args;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&](const std::string& flag) -> std::string {
+      if (i + 1 >= argc) throw UsageError{flag + " needs a value"};
+      return argv[++i];
+    };
+    if (arg == "-h" || arg == "--help") {
+      return std::nullopt;
+    } else if (arg == "-o" || arg == "--output") {
+      if (!args.output.empty()) throw UsageError{"the output is given twice"};
+      args.output = value(arg);
+    } else if (arg.starts_with("--output=")) {
+      if (!args.output.empty()) throw UsageError{"the output is given twice"};
+      args.output = arg.substr(9);
+    } else if (arg == "--input-shape") {
+      add_input_shape(args, value(arg));
+    } else if (arg.starts_with("--input-shape=")) {
+      add_input_shape(args, arg.substr(14));
+    } else if (arg == "--no-optimize") {
+      args.optimize = false;
+    } else if (arg == "--report") {
+      args.report = true;
+    } else if (arg.size() > 1 && arg[0] == '-') {
+      throw UsageError{"unknown option '" + arg + "'"};
+    } else {
+      positional.push_back(arg);
+    }
+  }
+  if (positional.size() != 1) {
+    throw UsageError{positional.empty() ? "no input ONNX file given" : "more than one input file given"};
+  }
+  args.input = positional[0];
+  if (args.output.empty()) throw UsageError{"no output file given (-o OUT.omni)"};
+  return args;
+}
+
+std::string op_counts(const omni::graph::Graph& g) {
+  std::map<std::string, int> counts;
+  for (const auto& node : g.nodes) ++counts[node.op];
+  std::string text = std::to_string(g.nodes.size()) + " nodes";
+  for (size_t k = 0; const auto& [op, n] : counts) text += (k++ ? ", " : ": ") + op + " " + std::to_string(n);
+  return text;
+}
+
+std::string meta_to_string(const omni::graph::MetaValue& value) {
+  return std::visit(
+      [](const auto& v) -> std::string {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::string>) {
+          return "\"" + v + "\"";
+        } else if constexpr (std::is_same_v<T, int64_t> || std::is_same_v<T, double>) {
+          return std::to_string(v);
+        } else {
+          std::string s = "[";
+          for (size_t i = 0; i < v.size(); ++i) {
+            if (i) s += ", ";
+            if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+              s += "\"" + v[i] + "\"";
+            } else {
+              s += std::to_string(v[i]);
+            }
+          }
+          return s + "]";
+        }
+      },
+      value);
+}
+
+int convert(const Args& args) {
+  const onnx::ModelProto model = omni::onnx_import::read_model(args.input);
+  omni::onnx_import::ConvertOptions options = args.options;
+  const std::filesystem::path parent = std::filesystem::path(args.input).parent_path();
+  options.model_dir = parent.empty() ? "." : parent.string();
+  omni::graph::Graph graph = omni::onnx_import::convert_model(model, options);
+
+  const std::string before = op_counts(graph);
+  std::vector<std::string> fired;
+  if (args.optimize) fired = omni::onnx_import::optimize(graph);
+  omni::graph::write_model_file(graph, args.output);
+
+  if (args.report) {
+    int64_t opset = 0;
+    for (const auto& import : model.opset_import()) {
+      if (import.domain().empty() || import.domain() == "ai.onnx") opset = import.version();
+    }
+    std::printf("input:    %s (ONNX ir_version %lld, opset %lld, producer '%s' %s, graph '%s')\n", args.input.c_str(),
+                static_cast<long long>(model.ir_version()), static_cast<long long>(opset), model.producer_name().c_str(),
+                model.producer_version().c_str(), model.graph().name().c_str());
+    std::printf("before:   %s\n", before.c_str());
+    std::string passes;
+    if (!args.optimize) {
+      passes = "none ran (--no-optimize)";
+    } else if (fired.empty()) {
+      passes = "none fired";
+    } else {
+      for (const std::string& p : fired) passes += (passes.empty() ? "fired: " : ", ") + p;
+    }
+    std::printf("passes:   %s\n", passes.c_str());
+    std::printf("after:    %s\n", op_counts(graph).c_str());
+    for (size_t k = 0; const auto& [key, value] : graph.metadata) {
+      std::printf("%s%s = %s\n", k++ ? "          " : "metadata: ", key.c_str(), meta_to_string(value).c_str());
+    }
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(args.output, ec);
+    std::printf("output:   %s (%llu bytes)\n", args.output.c_str(), static_cast<unsigned long long>(ec ? 0 : size));
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::optional<Args> args;
+  try {
+    args = parse_args(argc, argv);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "omni-convert: %s\nTry 'omni-convert --help'.\n", e.message.c_str());
+    return 2;
+  }
+  if (!args) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  try {
+    return convert(*args);
+  } catch (const std::exception& e) {  // omni::Error, and std::bad_alloc for a model too large
+    std::fprintf(stderr, "omni-convert: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -11,6 +11,7 @@ PACKAGES=(
   libeigen3-dev libflatbuffers-dev flatbuffers-compiler zlib1g-dev
   libopencv-dev libgtest-dev libbenchmark-dev
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
+  python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py
 )
 
 missing=()

@@ -43,3 +43,16 @@ if(TARGET omni-run)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
   set_tests_properties(cli.omni_run PROPERTIES LABELS cli)
 endif()
+
+# PyTorch -> ONNX -> omni-convert -> omni-run against PyTorch's outputs (Debian's python3-torch).
+if(TARGET omni-convert AND TARGET omni-run)
+  add_test(NAME e2e.torch_models
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/check_torch_models.py
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_BINARY_DIR}/e2e)
+  set_tests_properties(e2e.torch_models PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
+
+# The PyTorch reference policy (converters/torch): model, DABN, loss, data, export, goldens.
+add_test(NAME torch.reference_policy
+         COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/torch -t ${CMAKE_CURRENT_SOURCE_DIR}/torch)
+set_tests_properties(torch.reference_policy PROPERTIES LABELS python TIMEOUT 900)

@@ -11,6 +11,9 @@
 #include "graph_builder.h"
 #include "omni/graph/op_schema.h"
 #include "omni/onnx_import/convert.h"
+
+#include "omni/graph/passes.h"
+#include "omni/node_evaluator.h"
 #include "op_versions.h"
 
 namespace omni::onnx_import {
@@ -390,6 +393,12 @@ graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& 
   graph.metadata["onnx_opset"] = opset.value_or(0);
   graph.metadata["onnx_ir_version"] = static_cast<int64_t>(model.ir_version());
 
+  // Our shapes are static: fold what the exporter computes from shapes at run time (the
+  // Shape/Gather/Concat chains feeding Reshape and Slice) while inferring them.
+  const ReferenceNodeEvaluator evaluator;
+  graph::PassOptions fold;
+  fold.evaluator = &evaluator;
+  graph::fold_constants(graph, fold);
   graph::infer_shapes(graph);
   for (int k = 0; k < g.output_size(); ++k) check_declared_output(g.output(k), graph.value(graph.outputs[k]));
   return std::move(graph);

@@ -71,7 +71,9 @@ onnx::ModelProto parse_model(std::span<const std::byte> bytes);
 // Reads and parses an ONNX file.
 onnx::ModelProto read_model(const std::string& path);
 
-// Converts a parsed model: builds the graph, infers and validates shapes, sets the metadata
+// Converts a parsed model: builds the graph, folds the constant shape computations exporters
+// emit (our shapes are static; this runs even when no optimization is asked for), infers and
+// validates shapes, sets the metadata
 // (producer "omni-convert", model_name, onnx_producer_name, onnx_producer_version,
 // onnx_opset, onnx_ir_version).
 graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& options = {});

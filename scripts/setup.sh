@@ -14,6 +14,16 @@ PACKAGES=(
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py
 )
 
+# The aarch64 (Jetson) cross build: cross compiler, qemu to run its tests, arm64 libraries.
+# OMNI_SKIP_AARCH64=1 skips it.
+if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
+  PACKAGES+=(crossbuild-essential-arm64 qemu-user libflatbuffers-dev:arm64 zlib1g-dev:arm64 libgtest-dev:arm64
+            libgomp1:arm64 libstdc++6:arm64)
+  if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+    if [ "$(id -u)" -ne 0 ]; then sudo dpkg --add-architecture arm64; else dpkg --add-architecture arm64; fi
+  fi
+fi
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,9 +1,21 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the whole test suite with ctest.
+# Installs what is missing, builds, and runs the whole test suite with ctest; then cross-builds
+# the runtime, kernels and their tests for aarch64 and runs them under qemu-aarch64.
 #   ./scripts/test.sh               # everything
-#   ./scripts/test.sh -R Conv       # extra arguments go to ctest
+#   ./scripts/test.sh -R Conv       # extra arguments go to both ctest runs
+#   OMNI_SKIP_AARCH64=1 ./scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 BUILD_DIR=${OMNI_BUILD_DIR:-build}
+echo "== x86-64 tests"
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "$@"
+
+if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
+  echo "== aarch64 cross build (NEON), tests under qemu-aarch64"
+  cmake -S . -B build-aarch64 -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DOMNI_BUILD_APPS=OFF -DOMNI_BUILD_BENCH=OFF > /dev/null
+  cmake --build build-aarch64 -j "$(nproc)"
+  # Under emulation, OpenMP's spinning waits cost far more than sleeping.
+  OMP_WAIT_POLICY=PASSIVE ctest --test-dir build-aarch64 --output-on-failure -j "$(nproc)" "$@"
+fi

@@ -24,7 +24,7 @@ endforeach()
 
 # Areas that need the ONNX converter have their own CMakeLists.
 if(TARGET omni_onnx)
-  foreach(area converters conformance)
+  foreach(area converters conformance parity)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
       add_subdirectory(${area})
     endif()
@@ -53,6 +53,9 @@ if(TARGET omni-convert AND TARGET omni-run)
 endif()
 
 # The PyTorch reference policy (converters/torch): model, DABN, loss, data, export, goldens.
-add_test(NAME torch.reference_policy
-         COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/torch -t ${CMAKE_CURRENT_SOURCE_DIR}/torch)
-set_tests_properties(torch.reference_policy PROPERTIES LABELS python TIMEOUT 900)
+# Host Python: not part of a cross build's tests.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME torch.reference_policy
+           COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/torch -t ${CMAKE_CURRENT_SOURCE_DIR}/torch)
+  set_tests_properties(torch.reference_policy PROPERTIES LABELS python TIMEOUT 900)
+endif()

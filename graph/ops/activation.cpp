@@ -14,15 +14,20 @@ void infer_neg(InferContext& ctx) {
   infer_same_as_input0(ctx);
 }
 
-// Clip's min/max are optional inputs (opset 11+); ours must be constant float32 scalars of
-// shape [] (ONNX) or [1] (what some exporters write), so the kernel reads them once.
+// Clip's min/max are optional inputs (opset 11+) of X's dtype (every numeric type from opset
+// 12; ours float32, int64, int32, int8, uint8); ours must be constant scalars of shape [] (ONNX)
+// or [1] (what some exporters write), so the kernel reads them once.
 void infer_clip(InferContext& ctx) {
-  ctx.require_dtype(0, {DType::kFloat32});
+  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32, DType::kInt8, DType::kUInt8});
   for (size_t i : {size_t{1}, size_t{2}}) {
     if (!ctx.has_input(i)) continue;
-    ctx.constant_float_scalar(i);
-    ctx.require(ctx.input_shape(i).size() <= 1, std::string(i == 1 ? "min" : "max") + " must be a scalar, got shape " +
-                                                    to_string(ctx.input_shape(i)));
+    const std::string name = i == 1 ? "min" : "max";
+    ctx.require(ctx.input(i).is_constant(), name + " must be a constant: our kernels read it at load");
+    ctx.require(ctx.input_dtype(i) == ctx.input_dtype(0), name + " has dtype " +
+                                                               std::string(dtype_name(ctx.input_dtype(i))) +
+                                                               ", X has " + std::string(dtype_name(ctx.input_dtype(0))));
+    ctx.require(ctx.input_shape(i).size() <= 1 && numel(ctx.input_shape(i)) == 1,
+                name + " must be a scalar, got shape " + to_string(ctx.input_shape(i)));
   }
   infer_same_as_input0(ctx);
 }

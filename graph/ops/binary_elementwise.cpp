@@ -7,16 +7,17 @@ namespace {
 
 // Add, Sub, Mul, Div: both inputs of one dtype, which the output keeps.
 void infer_arithmetic(InferContext& ctx) {
-  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32});
+  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32, DType::kInt8, DType::kUInt8});
   infer_broadcast(ctx);
 }
 
-// Pow's exponent may have another dtype than its base (opset 15: T1); the output is the base's.
+// Pow's exponent may have another dtype than its base (opset 15: T1); the output is the base's
+// (T: int32, int64 or a float type; ours float32).
 void infer_pow(InferContext& ctx) {
-  ctx.require_dtype(0, {DType::kFloat32});
-  ctx.require_dtype(1, {DType::kFloat32, DType::kInt64, DType::kInt32});
+  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32});
+  ctx.require_dtype(1, {DType::kFloat32, DType::kInt64, DType::kInt32, DType::kInt8, DType::kUInt8});
   try {
-    ctx.set_output(0, DType::kFloat32, broadcast_shapes(ctx.input_shape(0), ctx.input_shape(1)));
+    ctx.set_output(0, ctx.input_dtype(0), broadcast_shapes(ctx.input_shape(0), ctx.input_shape(1)));
   } catch (const Error& e) {
     ctx.require(false, e.what());
   }

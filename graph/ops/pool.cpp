@@ -1,6 +1,7 @@
 // Pooling: MaxPool and AveragePool (sliding windows, graph/spatial.h's arithmetic) and
 // GlobalMaxPool / GlobalAveragePool (one window over all spatial dims). X [N, C, spatial...]
-// gives Y [N, C, out...].
+// gives Y [N, C, out...] of X's dtype, and MaxPool's optional Indices (int64) of Y's shape.
+// float32 everywhere; MaxPool also on int8 and uint8 (as ONNX) and int32/int64 (beyond ONNX).
 #include "omni/graph/op_schema.h"
 #include "omni/graph/spatial.h"
 
@@ -8,7 +9,11 @@ namespace omni::graph {
 namespace {
 
 void require_pool_input(InferContext& ctx, size_t min_rank) {
-  ctx.require_dtype(0, {DType::kFloat32});
+  if (ctx.node().op == "MaxPool") {
+    ctx.require_dtype(0, {DType::kFloat32, DType::kInt8, DType::kUInt8, DType::kInt32, DType::kInt64});
+  } else {
+    ctx.require_dtype(0, {DType::kFloat32});
+  }
   ctx.require(ctx.input_shape(0).size() >= min_rank, "X must be [N, C, spatial...] of rank at least " +
                                                          std::to_string(min_rank) + ", got " +
                                                          to_string(ctx.input_shape(0)));
@@ -18,7 +23,6 @@ void infer_window_pool(InferContext& ctx) {
   require_pool_input(ctx, 3);
   const Node& node = ctx.node();
   if (node.op == "MaxPool") {
-    ctx.require(ctx.num_outputs() == 1, "the optional Indices output is not supported");
     const int64_t storage_order = node.attr_int("storage_order", 0);
     ctx.require(storage_order == 0 || storage_order == 1,
                 "storage_order must be 0 or 1, got " + std::to_string(storage_order));
@@ -35,7 +39,8 @@ void infer_window_pool(InferContext& ctx) {
        window_output_dims(window_geometry(node, Shape(x.begin() + 2, x.end()), node.attr_ints("kernel_shape")))) {
     y.push_back(d);
   }
-  ctx.set_output(0, DType::kFloat32, y);
+  ctx.set_output(0, ctx.input_dtype(0), y);
+  if (ctx.num_outputs() == 2) ctx.set_output(1, DType::kInt64, y);  // MaxPool's Indices
 }
 
 void infer_global_pool(InferContext& ctx) {
@@ -59,7 +64,7 @@ std::vector<AttrSpec> window_pool_attrs(std::vector<AttrSpec> extra) {
 }  // namespace
 
 OMNI_REGISTER_OP(max_pool, {.op = "MaxPool",
-                            .max_outputs = 2,  // so a request for Indices gets a clear message
+                            .max_outputs = 2,  // Y, Indices
                             .attrs = window_pool_attrs({{"dilations", AttrType::kInts},
                                                         {"storage_order", AttrType::kInt, int64_t{0}}}),
                             .infer = infer_window_pool});

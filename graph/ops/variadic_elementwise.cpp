@@ -14,9 +14,11 @@ void infer_float_variadic(InferContext& ctx) {
   infer_broadcast(ctx);
 }
 
-// Min, Max: every numeric type in ONNX; ours are float32, int64, int32.
+// Min, Max: every numeric type in ONNX; ours are float32, float16, bfloat16, int64, int32,
+// int8, uint8.
 void infer_numeric_variadic(InferContext& ctx) {
-  ctx.require_dtype(0, {DType::kFloat32, DType::kInt64, DType::kInt32});
+  ctx.require_dtype(0, {DType::kFloat32, DType::kFloat16, DType::kBFloat16, DType::kInt64, DType::kInt32, DType::kInt8,
+                        DType::kUInt8});
   infer_broadcast(ctx);
 }
 

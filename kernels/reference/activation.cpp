@@ -1,5 +1,6 @@
 // Reference kernels for unary activations and elementwise math: float32 loops, plus Neg on
-// int64/int32. NaN inputs give NaN outputs (every formula below keeps them).
+// int64/int32 and Clip on int64/int32/int8/uint8. NaN inputs give NaN outputs (every formula
+// below keeps them).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -43,20 +44,62 @@ std::unique_ptr<KernelState> prepare_hard_sigmoid(const PrepareContext& ctx) {
   return params;
 }
 
-// alpha = min, beta = max; an absent bound is infinite, so one clamp serves every case.
-std::unique_ptr<KernelState> prepare_clip(const PrepareContext& ctx) {
-  auto bound = [&](size_t i, float absent) {
+// Clip's bounds, in X's type: constant scalars read once here. An absent bound is the type's
+// extreme (-inf / +inf for float), so one clamp serves every case.
+struct ClipState : KernelState {
+  RunFn loop = nullptr;
+};
+template <typename T>
+struct ClipBounds : ClipState {
+  T min{};
+  T max{};
+};
+
+// Lower bound first, then upper: with min > max every element becomes max (ONNX, numpy.clip);
+// a NaN x fails both comparisons and stays NaN.
+template <typename T>
+void clip_loop(const RunContext& ctx) {
+  const auto& bounds = ctx.state_as<ClipBounds<T>>();
+  const T* x = ctx.inputs[0].as<const T>();
+  T* y = ctx.outputs[0].as<T>();
+  const int64_t n = ctx.outputs[0].numel;
+  for (int64_t i = 0; i < n; ++i) {
+    const T at_least_min = x[i] < bounds.min ? bounds.min : x[i];
+    y[i] = at_least_min > bounds.max ? bounds.max : at_least_min;
+  }
+}
+
+template <typename T>
+std::unique_ptr<KernelState> prepare_clip_of(const PrepareContext& ctx) {
+  using Limits = std::numeric_limits<T>;
+  auto bound = [&](size_t i, T absent) {
     if (!ctx.has_input(i)) return absent;
     const graph::Value& v = ctx.input(i);
-    ctx.require(v.is_constant() && v.dtype == DType::kFloat32 && graph::numel(v.shape) == 1,
-                "Clip's " + std::string(i == 1 ? "min" : "max") + " must be a constant float32 scalar");
-    return v.constant->as<float>()[0];
+    ctx.require(v.is_constant() && v.dtype == ctx.input(0).dtype && graph::numel(v.shape) == 1,
+                "Clip's " + std::string(i == 1 ? "min" : "max") + " must be a constant scalar of X's dtype");
+    return v.constant->as<T>()[0];
   };
-  auto params = std::make_unique<ActivationParams>();
-  params->alpha = bound(1, -std::numeric_limits<float>::infinity());
-  params->beta = bound(2, std::numeric_limits<float>::infinity());
-  return params;
+  auto bounds = std::make_unique<ClipBounds<T>>();
+  bounds->loop = clip_loop<T>;
+  bounds->min = bound(1, Limits::has_infinity ? -Limits::infinity() : Limits::lowest());
+  bounds->max = bound(2, Limits::has_infinity ? Limits::infinity() : Limits::max());
+  return bounds;
 }
+
+std::unique_ptr<KernelState> prepare_clip(const PrepareContext& ctx) {
+  switch (ctx.input(0).dtype) {
+    case DType::kFloat32: return prepare_clip_of<float>(ctx);
+    case DType::kInt64: return prepare_clip_of<int64_t>(ctx);
+    case DType::kInt32: return prepare_clip_of<int32_t>(ctx);
+    case DType::kInt8: return prepare_clip_of<int8_t>(ctx);
+    case DType::kUInt8: return prepare_clip_of<uint8_t>(ctx);
+    default:
+      ctx.require(false, "no reference kernel for Clip on " + std::string(dtype_name(ctx.input(0).dtype)));
+      return nullptr;
+  }
+}
+
+void run_clip(const RunContext& ctx) { ctx.state_as<ClipState>().loop(ctx); }
 
 // max(v, 0) then min(., 1), in this argument order, so that a NaN v stays NaN.
 float clamp_unit(float v) { return std::min(std::max(v, 0.0f), 1.0f); }
@@ -71,11 +114,6 @@ float float_erf(float x, const ActivationParams&) { return std::erf(x); }
 float float_exp(float x, const ActivationParams&) { return std::exp(x); }
 float reciprocal(float x, const ActivationParams&) { return 1.0f / x; }
 float float_sqrt(float x, const ActivationParams&) { return std::sqrt(x); }
-// Lower bound first, then upper: with min > max every element becomes max (ONNX, numpy.clip).
-float clip(float x, const ActivationParams& p) {
-  const float at_least_min = x < p.alpha ? p.alpha : x;
-  return at_least_min > p.beta ? p.beta : at_least_min;
-}
 
 template <typename T>
 void negate(const RunContext& ctx) {
@@ -118,6 +156,6 @@ OMNI_REGISTER_KERNEL(neg_ref, {.op = "Neg", .name = "ref", .prepare = prepare_st
 OMNI_REGISTER_KERNEL(reciprocal_ref,
                      {.op = "Reciprocal", .name = "ref", .prepare = prepare_no_params, .run = run_activation<reciprocal>});
 OMNI_REGISTER_KERNEL(sqrt_ref, {.op = "Sqrt", .name = "ref", .prepare = prepare_no_params, .run = run_activation<float_sqrt>});
-OMNI_REGISTER_KERNEL(clip_ref, {.op = "Clip", .name = "ref", .prepare = prepare_clip, .run = run_activation<clip>});
+OMNI_REGISTER_KERNEL(clip_ref, {.op = "Clip", .name = "ref", .prepare = prepare_clip, .run = run_clip});
 
 }  // namespace omni::kernels

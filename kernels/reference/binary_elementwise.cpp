@@ -1,6 +1,7 @@
 // Reference kernels for binary elementwise ops with numpy broadcasting. Add/Sub/Mul/Div on
-// float32, int64, int32; Pow with a float32 base; Equal (bool output) on float32, int64,
-// int32, bool. Integer arithmetic is defined for every input (see the ops below).
+// float32, int64, int32, int8, uint8; Pow with a float32, int64 or int32 base and a float32,
+// int64, int32, int8 or uint8 exponent; Equal (bool output) on float32, int64, int32, bool.
+// Integer arithmetic is defined for every input (see the ops below).
 #include <array>
 #include <cmath>
 #include <functional>
@@ -9,6 +10,7 @@
 
 #include "omni/error.h"
 #include "omni/kernels/broadcast.h"
+#include "omni/kernels/half.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -36,15 +38,16 @@ void run_binary(const RunContext& ctx) {
   state.loop(state, ctx);
 }
 
-// Signed integers add, subtract and multiply in two's complement (wrapping, as the hardware
-// does) instead of overflowing into undefined behaviour: the arithmetic is done unsigned.
-// Only for int32/int64, whose unsigned types are not promoted to int.
+// Integers add, subtract and multiply modulo 2^n (two's complement wrap, as numpy) instead of
+// overflowing into undefined behaviour: 32/64-bit ones in their unsigned type; 8-bit ones in
+// int, which holds every exact result, and the conversion back keeps the low 8 bits (defined
+// since C++20). (16-bit types would promote their unsigned type to int and could overflow.)
 template <typename T, typename Arithmetic>
 T wrapping(T a, T b, Arithmetic arithmetic) {
   if constexpr (std::is_integral_v<T>) {
-    static_assert(sizeof(T) >= sizeof(int));
-    using U = std::make_unsigned_t<T>;
-    return static_cast<T>(arithmetic(static_cast<U>(a), static_cast<U>(b)));
+    static_assert(sizeof(T) == 1 || sizeof(T) >= sizeof(int));
+    using Exact = std::conditional_t<sizeof(T) == 1, int, std::make_unsigned_t<T>>;
+    return static_cast<T>(arithmetic(static_cast<Exact>(a), static_cast<Exact>(b)));
   } else {
     return arithmetic(a, b);
   }
@@ -66,19 +69,44 @@ struct DivOp {
   template <typename T> T operator()(T a, T b) const {
     if constexpr (std::is_integral_v<T>) {
       if (b == 0) return 0;
-      if (b == -1) return wrapping(T{0}, a, std::minus<>{});
-      return a / b;
+      if constexpr (std::is_signed_v<T>) {
+        if (b == -1) return wrapping(T{0}, a, std::minus<>{});
+      }
+      return static_cast<T>(a / b);
     } else {
       return a / b;
     }
   }
 };
-// In double, then rounded once to float (what numpy does for a float32 base and an integer
-// exponent); an out-of-range result becomes +-inf under IEEE 754.
+
+// Pow, output of the base's type:
+// - float base: in double, then rounded once to float (what numpy does for a float32 base and
+//   an integer exponent); an out-of-range result becomes +-inf under IEEE 754.
+// - integer base, integer exponent: repeated squaring with MulOp, so the result wraps modulo
+//   2^n as numpy's integer power does. A negative exponent (numpy refuses it) gives
+//   1 / base^|e| truncated toward zero: 1 for base 1, +-1 for base -1, else 0 (0^-e too,
+//   like x / 0 = 0 above).
+// - integer base, float exponent: in double, then to the base's type as Cast converts
+//   (truncated toward zero; saturated at the type's range; NaN -> 0). ONNX's reference is
+//   numpy's power then astype, which agrees wherever that is defined.
 static_assert(std::numeric_limits<float>::is_iec559);
 struct PowOp {
-  template <typename E> float operator()(float base, E exponent) const {
-    return static_cast<float>(std::pow(static_cast<double>(base), static_cast<double>(exponent)));
+  template <typename B, typename E> B operator()(B base, E exponent) const {
+    if constexpr (std::is_floating_point_v<B>) {
+      return static_cast<B>(std::pow(static_cast<double>(base), static_cast<double>(exponent)));
+    } else if constexpr (std::is_floating_point_v<E>) {
+      return float_to_integer<B>(std::pow(static_cast<double>(base), static_cast<double>(exponent)));
+    } else {
+      if constexpr (std::is_signed_v<E>) {
+        if (exponent < 0) return base == 1 ? 1 : base == -1 ? (exponent % 2 == 0 ? 1 : -1) : 0;
+      }
+      B result = 1;
+      for (; exponent > 0; exponent /= 2) {
+        if (exponent % 2 == 1) result = MulOp{}(result, base);
+        base = MulOp{}(base, base);
+      }
+      return result;
+    }
   }
 };
 struct EqualOp {
@@ -109,19 +137,33 @@ std::unique_ptr<KernelState> prepare_arithmetic(const PrepareContext& ctx) {
     case DType::kFloat32: state->loop = binary_loop<float, float, float, Op>; break;
     case DType::kInt64: state->loop = binary_loop<int64_t, int64_t, int64_t, Op>; break;
     case DType::kInt32: state->loop = binary_loop<int32_t, int32_t, int32_t, Op>; break;
+    case DType::kInt8: state->loop = binary_loop<int8_t, int8_t, int8_t, Op>; break;
+    case DType::kUInt8: state->loop = binary_loop<uint8_t, uint8_t, uint8_t, Op>; break;
     default: reject_dtype(ctx, 0);
   }
   return state;
 }
 
+// Pow: the loop for base type B over the exponent's dtype.
+template <typename B>
+void set_pow_loop(const PrepareContext& ctx, BinaryState& state) {
+  switch (ctx.input(1).dtype) {
+    case DType::kFloat32: state.loop = binary_loop<B, float, B, PowOp>; break;
+    case DType::kInt64: state.loop = binary_loop<B, int64_t, B, PowOp>; break;
+    case DType::kInt32: state.loop = binary_loop<B, int32_t, B, PowOp>; break;
+    case DType::kInt8: state.loop = binary_loop<B, int8_t, B, PowOp>; break;
+    case DType::kUInt8: state.loop = binary_loop<B, uint8_t, B, PowOp>; break;
+    default: reject_dtype(ctx, 1);
+  }
+}
+
 std::unique_ptr<KernelState> prepare_pow(const PrepareContext& ctx) {
   auto state = make_state(ctx);
-  if (ctx.input(0).dtype != DType::kFloat32) reject_dtype(ctx, 0);
-  switch (ctx.input(1).dtype) {
-    case DType::kFloat32: state->loop = binary_loop<float, float, float, PowOp>; break;
-    case DType::kInt64: state->loop = binary_loop<float, int64_t, float, PowOp>; break;
-    case DType::kInt32: state->loop = binary_loop<float, int32_t, float, PowOp>; break;
-    default: reject_dtype(ctx, 1);
+  switch (ctx.input(0).dtype) {
+    case DType::kFloat32: set_pow_loop<float>(ctx, *state); break;
+    case DType::kInt64: set_pow_loop<int64_t>(ctx, *state); break;
+    case DType::kInt32: set_pow_loop<int32_t>(ctx, *state); break;
+    default: reject_dtype(ctx, 0);
   }
   return state;
 }

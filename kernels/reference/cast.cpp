@@ -1,16 +1,18 @@
-// Reference kernel for Cast among float32, int64, int32, uint8, int8 and bool. Every
-// conversion is defined for every input value (ONNX opset 17 leaves some undefined):
+// Reference kernel for Cast among float32, float16, bfloat16, int64, int32, uint8, int8 and
+// bool. Every conversion is defined for every input value (ONNX opset 17 leaves some undefined):
 //   float -> integer: truncates toward zero, like static_cast, but saturates values beyond
 //                     the target's range (+-inf included) to its min/max, and NaN -> 0;
 //   integer -> narrower integer: keeps the low bits (two's complement wrap, as numpy);
 //   anything -> bool: nonzero -> true (NaN -> true, as numpy); bool -> number: 0 or 1;
-//   integer -> float: rounds to nearest.
-#include <cmath>
+//   integer -> float: rounds to nearest;
+//   float16/bfloat16: go through float32 (omni/kernels/half.h): from them exactly, to them
+//                     rounding to nearest even, Inf/NaN kept. So integer -> bfloat16 rounds
+//                     twice (to float32, then to bfloat16), as ONNX's reference does.
 #include <cstdint>
-#include <limits>
 #include <type_traits>
 
 #include "omni/error.h"
+#include "omni/kernels/half.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -20,20 +22,15 @@ namespace {
 template <typename T>
 using Stored = std::conditional_t<std::is_same_v<T, bool>, uint8_t, T>;
 
-template <typename To>
-To float_to_integer(float x) {
-  using Limits = std::numeric_limits<To>;
-  if (std::isnan(x)) return 0;
-  // min() is 0 or -2^(n-1), exact in float; max() as float is 2^(n-1) or 2^n for 32/64 bits
-  // (rounded up) and exact for 8 bits: everything strictly between converts without UB.
-  if (x <= static_cast<float>(Limits::min())) return Limits::min();
-  if (x >= static_cast<float>(Limits::max())) return Limits::max();
-  return static_cast<To>(x);
-}
-
 template <typename To, typename From>
 To convert(From x) {
-  if constexpr (std::is_same_v<To, bool>) {
+  if constexpr (std::is_same_v<To, From>) {
+    return x;  // bit for bit (a float16 NaN keeps its payload)
+  } else if constexpr (kIsHalfFloat<From>) {
+    return convert<To>(x.to_float());
+  } else if constexpr (kIsHalfFloat<To>) {
+    return To::from_float(convert<float>(x));
+  } else if constexpr (std::is_same_v<To, bool>) {
     return x != From{0};
   } else if constexpr (std::is_floating_point_v<From> && std::is_integral_v<To>) {
     return float_to_integer<To>(x);
@@ -66,6 +63,8 @@ template <typename Visit>
 bool visit_cast_type(DType dtype, Visit&& visit) {
   switch (dtype) {
     case DType::kFloat32: visit(float{}); return true;
+    case DType::kFloat16: visit(Float16{}); return true;
+    case DType::kBFloat16: visit(BFloat16{}); return true;
     case DType::kInt64: visit(int64_t{}); return true;
     case DType::kInt32: visit(int32_t{}); return true;
     case DType::kUInt8: visit(uint8_t{}); return true;

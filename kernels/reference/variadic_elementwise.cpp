@@ -1,6 +1,7 @@
 // Reference kernels for variadic elementwise ops with numpy broadcasting: Sum, Mean
-// (float32), Min, Max (float32, int64, int32). The output starts as input 0 broadcast to the
-// output shape, then folds in inputs 1..N-1 in order: y = op(y, x_k).
+// (float32), Min, Max (float32, float16, bfloat16, int64, int32, int8, uint8). The output
+// starts as input 0 broadcast to the output shape, then folds in inputs 1..N-1 in order:
+// y = op(y, x_k).
 #include <array>
 #include <cmath>
 #include <type_traits>
@@ -8,6 +9,7 @@
 
 #include "omni/error.h"
 #include "omni/kernels/broadcast.h"
+#include "omni/kernels/half.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -37,6 +39,13 @@ struct MaxOp {
     if constexpr (std::is_floating_point_v<T>) return (std::isnan(a) || a > b) ? a : b;
     else return a > b ? a : b;
   }
+};
+
+// Op on a 16-bit float storage type H, computed in float. Min and Max return one of their
+// operands, so converting back is exact (a signaling NaN comes back quiet).
+template <typename H, typename Op>
+struct InFloat {
+  H operator()(H a, H b) const { return H::from_float(Op{}(a.to_float(), b.to_float())); }
 };
 
 template <typename T, typename Op, bool kDivideByCount = false>
@@ -85,6 +94,10 @@ std::unique_ptr<KernelState> prepare_min_or_max(const PrepareContext& ctx) {
     case DType::kFloat32: state->loop = variadic_loop<float, Op>; break;
     case DType::kInt64: state->loop = variadic_loop<int64_t, Op>; break;
     case DType::kInt32: state->loop = variadic_loop<int32_t, Op>; break;
+    case DType::kInt8: state->loop = variadic_loop<int8_t, Op>; break;
+    case DType::kUInt8: state->loop = variadic_loop<uint8_t, Op>; break;
+    case DType::kFloat16: state->loop = variadic_loop<Float16, InFloat<Float16, Op>>; break;
+    case DType::kBFloat16: state->loop = variadic_loop<BFloat16, InFloat<BFloat16, Op>>; break;
     default: reject_dtype(ctx);
   }
   return state;

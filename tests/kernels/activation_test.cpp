@@ -129,8 +129,7 @@ TEST(Sqrt, NegativeGivesNaN) {
 }
 
 TEST(FloatUnaryOps, KeepShapeAndRejectIntegers) {
-  for (const char* op : {"LeakyRelu", "Sigmoid", "HardSigmoid", "HardSwish", "Tanh", "Erf", "Exp", "Reciprocal", "Sqrt",
-                         "Clip"}) {
+  for (const char* op : {"LeakyRelu", "Sigmoid", "HardSigmoid", "HardSwish", "Tanh", "Erf", "Exp", "Reciprocal", "Sqrt"}) {
     SCOPED_TRACE(op);
     auto out = OpTest(op).input(Tensor::f32({1, 3, 1}, {0.25f, 0.5f, 1.0f})).run();
     EXPECT_EQ(out[0].shape, (Shape{1, 3, 1}));
@@ -183,15 +182,47 @@ TEST(Clip, KeepsNaNAndAcceptsShapeOneBounds) {
   EXPECT_EQ(y[1], 1.0f);
 }
 
+// ONNX backend test_clip_default_int8_min / _max / _inbounds: int8 X with int8 bounds.
+TEST(Clip, Int8DefaultBounds) {
+  const Tensor x = Tensor::of<int8_t>({5}, {-128, -3, 0, 4, 127});
+  auto min_only = OpTest("Clip").input(x).constant(Tensor::of<int8_t>({}, {0})).run();
+  EXPECT_EQ(min_only[0].dtype, DType::kInt8);
+  EXPECT_EQ(min_only[0].values<int8_t>(), (std::vector<int8_t>{0, 0, 0, 4, 127}));
+  auto max_only = OpTest("Clip").input(x).no_input().constant(Tensor::of<int8_t>({}, {0})).run();
+  EXPECT_EQ(max_only[0].values<int8_t>(), (std::vector<int8_t>{-128, -3, 0, 0, 0}));
+  EXPECT_EQ(OpTest("Clip").input(x).run()[0].values<int8_t>(), (std::vector<int8_t>{-128, -3, 0, 4, 127}));
+}
+
+TEST(Clip, IntegerTypesBothBounds) {
+  auto u8 = OpTest("Clip").input(Tensor::u8({4}, {0, 9, 200, 255})).constant(Tensor::u8({1}, {10})).constant(Tensor::u8({}, {200})).run();
+  EXPECT_EQ(u8[0].dtype, DType::kUInt8);
+  EXPECT_EQ(u8[0].values<uint8_t>(), (std::vector<uint8_t>{10, 10, 200, 200}));
+  auto i32 = OpTest("Clip").input(Tensor::i32({2, 2}, {-7, 3, 8, -1})).constant(Tensor::i32({}, {-2})).constant(Tensor::i32({}, {5})).run();
+  EXPECT_EQ(i32[0].shape, (Shape{2, 2}));
+  EXPECT_EQ(i32[0].values<int32_t>(), (std::vector<int32_t>{-2, 3, 5, -1}));
+  // Bounds beyond what float holds exactly stay exact; min > max gives max.
+  constexpr int64_t kBig = (int64_t{1} << 60) + 1;
+  auto i64 = OpTest("Clip").input(Tensor::i64({3}, {kBig + 5, -kBig, 0})).no_input().constant(Tensor::i64({}, {kBig})).run();
+  EXPECT_EQ(i64[0].values<int64_t>(), (std::vector<int64_t>{kBig, -kBig, 0}));
+  auto crossed = OpTest("Clip").input(Tensor::i64({2}, {-9, 9})).constant(Tensor::i64({}, {3})).constant(Tensor::i64({}, {1})).run();
+  EXPECT_EQ(crossed[0].values<int64_t>(), (std::vector<int64_t>{1, 1}));
+}
+
 TEST(Clip, RejectsBadBounds) {
   const Tensor x = Tensor::f32({2}, {1.0f, 2.0f});
   // Not a constant: our kernels read the bounds at load.
   EXPECT_THROW(OpTest("Clip").input(x).input(scalar(0.0f)).build(), Error);
-  // Not float32.
+  // Not of X's dtype.
   EXPECT_THROW(OpTest("Clip").input(x).constant(Tensor::i64({}, {0})).build(), Error);
+  EXPECT_THROW(OpTest("Clip").input(Tensor::i32({1}, {1})).constant(Tensor::i64({}, {0})).build(), Error);
+  EXPECT_THROW(OpTest("Clip").input(Tensor::u8({1}, {1})).no_input().constant(Tensor::of<int8_t>({}, {0})).build(), Error);
   // Not a scalar.
   EXPECT_THROW(OpTest("Clip").input(x).constant(Tensor::f32({2}, {0.0f, 1.0f})).build(), Error);
   EXPECT_THROW(OpTest("Clip").input(x).no_input().constant(Tensor::f32({1, 1}, {1.0f})).build(), Error);
+  EXPECT_THROW(OpTest("Clip").input(Tensor::i32({1}, {1})).input(Tensor::i32({}, {0})).build(), Error);
+  // X of a dtype Clip does not take.
+  EXPECT_THROW(OpTest("Clip").input(Tensor::boolean({1}, {true})).build(), Error);
+  EXPECT_THROW(OpTest("Clip").input(Tensor{DType::kFloat16, {1}, {0, 0x3c}}).build(), Error);
   // Too many inputs.
   EXPECT_THROW(OpTest("Clip").input(x).constant(scalar(0.0f)).constant(scalar(1.0f)).constant(scalar(1.0f)).build(),
                Error);

@@ -146,6 +146,38 @@ TEST(Arithmetic, IntegerEdgeCasesAreDefined) {
             (std::vector<int64_t>{0}));
 }
 
+// 8-bit integers wrap modulo 2^8 (as numpy); x / 0 is 0 here too.
+TEST(Arithmetic, UInt8Wraps) {
+  const Tensor a = Tensor::u8({5}, {200, 5, 16, 7, 255});
+  const Tensor b = Tensor::u8({5}, {100, 10, 17, 2, 0});
+  auto add = OpTest("Add").input(a).input(b).run();
+  EXPECT_EQ(add[0].dtype, DType::kUInt8);
+  EXPECT_EQ(add[0].values<uint8_t>(), (std::vector<uint8_t>{44, 15, 33, 9, 255}));
+  EXPECT_EQ(OpTest("Sub").input(a).input(b).run()[0].values<uint8_t>(), (std::vector<uint8_t>{100, 251, 255, 5, 255}));
+  EXPECT_EQ(OpTest("Mul").input(a).input(b).run()[0].values<uint8_t>(), (std::vector<uint8_t>{32, 50, 16, 14, 0}));
+  EXPECT_EQ(OpTest("Div").input(a).input(b).run()[0].values<uint8_t>(), (std::vector<uint8_t>{2, 0, 0, 3, 0}));
+}
+
+TEST(Arithmetic, Int8WrapsAndTruncates) {
+  const Tensor a = Tensor::of<int8_t>({6}, {127, -128, 100, -128, -7, 9});
+  const Tensor b = Tensor::of<int8_t>({6}, {1, -1, 3, 0, 2, -2});
+  auto add = OpTest("Add").input(a).input(b).run();
+  EXPECT_EQ(add[0].dtype, DType::kInt8);
+  EXPECT_EQ(add[0].values<int8_t>(), (std::vector<int8_t>{-128, 127, 103, -128, -5, 7}));
+  EXPECT_EQ(OpTest("Sub").input(a).input(b).run()[0].values<int8_t>(), (std::vector<int8_t>{126, -127, 97, -128, -9, 11}));
+  // 100 * 3 = 300 = 44 + 256; -128 * -1 = 128 wraps to -128.
+  EXPECT_EQ(OpTest("Mul").input(a).input(b).run()[0].values<int8_t>(), (std::vector<int8_t>{127, -128, 44, 0, -14, -18}));
+  // -128 / -1 wraps to -128; x / 0 = 0; -7 / 2 truncates to -3.
+  EXPECT_EQ(OpTest("Div").input(a).input(b).run()[0].values<int8_t>(), (std::vector<int8_t>{127, -128, 33, 0, -3, -4}));
+}
+
+TEST(Arithmetic, SmallIntegersBroadcast) {
+  // [2, 3] - [3] on uint8: row k of A minus B, wrapping below zero.
+  auto out = OpTest("Sub").input(Tensor::u8({2, 3}, {1, 2, 3, 10, 20, 30})).input(Tensor::u8({3}, {2, 2, 2})).run();
+  EXPECT_EQ(out[0].shape, (Shape{2, 3}));
+  EXPECT_EQ(out[0].values<uint8_t>(), (std::vector<uint8_t>{255, 0, 1, 8, 18, 28}));
+}
+
 TEST(Arithmetic, Rejections) {
   const Tensor f = Tensor::f32({2, 3, 4}, random_floats(24, 3));
   // Shapes that do not broadcast.
@@ -154,8 +186,10 @@ TEST(Arithmetic, Rejections) {
   EXPECT_THROW(OpTest("Sub").input(Tensor::f32({2}, {1, 2})).input(Tensor::f32({3}, {1, 2, 3})).build(), Error);
   // Mixed or unsupported dtypes.
   EXPECT_THROW(OpTest("Add").input(f).input(Tensor::i64({1}, {1})).build(), Error);
+  EXPECT_THROW(OpTest("Add").input(Tensor::u8({1}, {1})).input(Tensor::of<int8_t>({1}, {1})).build(), Error);
   EXPECT_THROW(OpTest("Mul").input(Tensor::boolean({1}, {true})).input(Tensor::boolean({1}, {true})).build(), Error);
-  EXPECT_THROW(OpTest("Div").input(Tensor::u8({1}, {1})).input(Tensor::u8({1}, {1})).build(), Error);
+  const Tensor half{DType::kFloat16, {1}, {0, 0x3c}};
+  EXPECT_THROW(OpTest("Div").input(half).input(half).build(), Error);
   // Wrong arity.
   EXPECT_THROW(OpTest("Add").input(f).build(), Error);
   EXPECT_THROW(OpTest("Mul").input(f).input(f).input(f).build(), Error);
@@ -188,9 +222,65 @@ TEST(Pow, SpecialValues) {
   EXPECT_EQ(y[2], kInf);
 }
 
+TEST(Pow, SmallIntegerExponentsOnFloat) {
+  auto i8 = OpTest("Pow").input(Tensor::f32({2}, {2, 3})).input(Tensor::of<int8_t>({2}, {-2, 3})).run();
+  EXPECT_EQ(i8[0].values<float>(), (std::vector<float>{0.25f, 27}));
+  auto u8 = OpTest("Pow").input(Tensor::f32({2}, {2, 0.5f})).input(Tensor::u8({}, {10})).run();
+  EXPECT_EQ(u8[0].values<float>(), (std::vector<float>{1024, 0.0009765625f}));
+}
+
+// ONNX backend test_pow_types_int64_int64 / int32_int32, plus zero and broadcast exponents.
+TEST(Pow, IntegerBaseIntegerExponent) {
+  auto i64 = OpTest("Pow").input(Tensor::i64({3}, {1, 2, 3})).input(Tensor::i64({3}, {4, 5, 6})).run();
+  EXPECT_EQ(i64[0].dtype, DType::kInt64);
+  EXPECT_EQ(i64[0].values<int64_t>(), (std::vector<int64_t>{1, 32, 729}));
+  auto i32 = OpTest("Pow").input(Tensor::i32({2, 3}, {2, 3, -2, 0, 0, -5})).input(Tensor::i32({3}, {10, 0, 3})).run();
+  EXPECT_EQ(i32[0].dtype, DType::kInt32);
+  EXPECT_EQ(i32[0].values<int32_t>(), (std::vector<int32_t>{1024, 1, -8, 0, 1, -125}));
+  auto mixed = OpTest("Pow").input(Tensor::i64({2}, {-3, 7})).input(Tensor::of<int8_t>({}, {3})).run();
+  EXPECT_EQ(mixed[0].values<int64_t>(), (std::vector<int64_t>{-27, 343}));
+}
+
+// Overflow wraps modulo 2^n (numpy's integer power); the expected values multiply step by step.
+TEST(Pow, IntegerOverflowWraps) {
+  uint64_t three_to_40 = 1;
+  for (int i = 0; i < 40; ++i) three_to_40 *= 3;  // modulo 2^64
+  auto i64 = OpTest("Pow").input(Tensor::i64({2}, {3, 2})).input(Tensor::i64({2}, {40, 64})).run();
+  EXPECT_EQ(i64[0].values<int64_t>(), (std::vector<int64_t>{static_cast<int64_t>(three_to_40), 0}));
+  uint32_t seven_to_20 = 1;
+  for (int i = 0; i < 20; ++i) seven_to_20 *= 7;  // modulo 2^32
+  auto i32 = OpTest("Pow").input(Tensor::i32({3}, {2, -2, 7})).input(Tensor::i32({3}, {31, 31, 20})).run();
+  EXPECT_EQ(i32[0].values<int32_t>(), (std::vector<int32_t>{std::numeric_limits<int32_t>::min(),
+                                                            std::numeric_limits<int32_t>::min(),
+                                                            static_cast<int32_t>(seven_to_20)}));
+}
+
+// 1 / base^|e| truncated toward zero; 0 to a negative power is 0 (like x / 0).
+TEST(Pow, IntegerBaseNegativeExponent) {
+  auto out = OpTest("Pow").input(Tensor::i32({6}, {1, -1, -1, 2, 0, -7})).input(Tensor::i32({6}, {-3, -3, -2, -1, -1, -1})).run();
+  EXPECT_EQ(out[0].values<int32_t>(), (std::vector<int32_t>{1, -1, 1, 0, 0, 0}));
+}
+
+// ONNX backend test_pow_types_int64_float32; fractions truncate toward zero, out-of-range
+// results saturate, NaN gives 0 (Cast's rule).
+TEST(Pow, IntegerBaseFloatExponent) {
+  auto onnx = OpTest("Pow").input(Tensor::i64({3}, {1, 2, 3})).input(Tensor::f32({3}, {4, 5, 6})).run();
+  EXPECT_EQ(onnx[0].dtype, DType::kInt64);
+  EXPECT_EQ(onnx[0].values<int64_t>(), (std::vector<int64_t>{1, 32, 729}));
+  auto i64 = OpTest("Pow").input(Tensor::i64({5}, {2, 10, -8, 10, -10})).input(Tensor::f32({5}, {0.5f, 0.5f, 0.5f, 20, 19})).run();
+  EXPECT_EQ(i64[0].values<int64_t>(), (std::vector<int64_t>{1, 3, 0, std::numeric_limits<int64_t>::max(),
+                                                            std::numeric_limits<int64_t>::min()}));
+  auto i32 = OpTest("Pow").input(Tensor::i32({4}, {2, -2, 2, 5})).input(Tensor::f32({4}, {31, 31, -1, 1.5f})).run();
+  EXPECT_EQ(i32[0].dtype, DType::kInt32);
+  EXPECT_EQ(i32[0].values<int32_t>(), (std::vector<int32_t>{std::numeric_limits<int32_t>::max(),
+                                                            std::numeric_limits<int32_t>::min(), 0, 11}));
+}
+
 TEST(Pow, Rejections) {
-  EXPECT_THROW(OpTest("Pow").input(Tensor::i64({1}, {2})).input(Tensor::i64({1}, {2})).build(), Error);
+  EXPECT_THROW(OpTest("Pow").input(Tensor::of<int8_t>({1}, {2})).input(Tensor::of<int8_t>({1}, {2})).build(), Error);
+  EXPECT_THROW(OpTest("Pow").input(Tensor::u8({1}, {2})).input(Tensor::f32({1}, {2})).build(), Error);
   EXPECT_THROW(OpTest("Pow").input(Tensor::f32({1}, {2})).input(Tensor::boolean({1}, {true})).build(), Error);
+  EXPECT_THROW(OpTest("Pow").input(Tensor::i64({1}, {2})).input(Tensor::boolean({1}, {true})).build(), Error);
   EXPECT_THROW(OpTest("Pow").input(Tensor::f32({2}, {2, 3})).input(Tensor::f32({3}, {1, 2, 3})).build(), Error);
 }
 

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -135,6 +136,53 @@ TEST(MinMax, Int32ThreeInputs) {
   EXPECT_EQ(t("Max")[0].values<int32_t>(), (std::vector<int32_t>{3, 9, 2}));
 }
 
+TEST(MinMax, SmallIntegers) {
+  const Tensor a = Tensor::of<int8_t>({2, 3}, {-128, 127, 0, 5, -5, 1});
+  const Tensor b = Tensor::of<int8_t>({3}, {-1, -1, 127});
+  auto min = OpTest("Min").input(a).input(b).run();
+  EXPECT_EQ(min[0].dtype, DType::kInt8);
+  EXPECT_EQ(min[0].values<int8_t>(), (std::vector<int8_t>{-128, -1, 0, -1, -5, 1}));
+  EXPECT_EQ(OpTest("Max").input(a).input(b).run()[0].values<int8_t>(), (std::vector<int8_t>{-1, 127, 127, 5, -1, 127}));
+  // uint8 compares unsigned: 200 > 100 (as int8, 200 would be -56).
+  const Tensor c = Tensor::u8({3}, {200, 0, 255});
+  const Tensor d = Tensor::u8({}, {100});
+  EXPECT_EQ(OpTest("Min").input(c).input(d).run()[0].values<uint8_t>(), (std::vector<uint8_t>{100, 0, 100}));
+  EXPECT_EQ(OpTest("Max").input(c).input(d).input(Tensor::u8({3}, {1, 2, 3})).run()[0].values<uint8_t>(),
+            (std::vector<uint8_t>{200, 100, 255}));
+}
+
+// 16-bit floats by their bit patterns: 0x3c00 1, 0x4000 2, 0xbe00 -1.5, 0x3800 0.5, 0x0001 the
+// smallest subnormal, 0x8000 -0, 0x7bff 65504, 0x7c00 inf, 0x7e00 NaN.
+Tensor bits16(DType dtype, Shape shape, const std::vector<uint16_t>& bits) {
+  Tensor t{dtype, std::move(shape), std::vector<uint8_t>(bits.size() * 2)};
+  std::memcpy(t.bytes.data(), bits.data(), t.bytes.size());
+  return t;
+}
+
+TEST(MinMax, Float16) {
+  const Tensor a = bits16(DType::kFloat16, {5}, {0x3c00, 0xbe00, 0x0001, 0x7c00, 0x7e00});
+  const Tensor b = bits16(DType::kFloat16, {5}, {0x4000, 0x3800, 0x8000, 0x7bff, 0x3c00});
+  auto min = OpTest("Min").input(a).input(b).run();
+  EXPECT_EQ(min[0].dtype, DType::kFloat16);
+  const std::vector<uint16_t> y = min[0].values<uint16_t>();
+  EXPECT_EQ(std::vector<uint16_t>(y.begin(), y.end() - 1), (std::vector<uint16_t>{0x3c00, 0xbe00, 0x8000, 0x7bff}));
+  EXPECT_EQ(y[4] & 0x7c00, 0x7c00);  // NaN propagates
+  EXPECT_NE(y[4] & 0x03ff, 0);
+  auto max = OpTest("Max").input(a).input(b).input(bits16(DType::kFloat16, {}, {0x3800})).run();
+  const std::vector<uint16_t> z = max[0].values<uint16_t>();
+  EXPECT_EQ(std::vector<uint16_t>(z.begin(), z.end() - 1), (std::vector<uint16_t>{0x4000, 0x3800, 0x3800, 0x7c00}));
+  EXPECT_EQ(z[4] & 0x7c00, 0x7c00);
+  EXPECT_NE(z[4] & 0x03ff, 0);
+}
+
+TEST(MinMax, BFloat16) {
+  // 0x3f80 1, 0x4000 2, 0xc040 -3, 0xff80 -inf.
+  const Tensor a = bits16(DType::kBFloat16, {2, 2}, {0x3f80, 0xc040, 0x4000, 0xff80});
+  const Tensor b = bits16(DType::kBFloat16, {2}, {0x4000, 0xc040});
+  EXPECT_EQ(OpTest("Min").input(a).input(b).run()[0].values<uint16_t>(), (std::vector<uint16_t>{0x3f80, 0xc040, 0x4000, 0xff80}));
+  EXPECT_EQ(OpTest("Max").input(a).input(b).run()[0].values<uint16_t>(), (std::vector<uint16_t>{0x4000, 0xc040, 0x4000, 0xc040}));
+}
+
 TEST(Variadic, Rejections) {
   const Tensor f = Tensor::f32({2, 3, 4}, random_floats(24, 9));
   for (const char* op : {"Sum", "Mean", "Min", "Max"}) {
@@ -149,6 +197,12 @@ TEST(Variadic, Rejections) {
   // Sum and Mean are float-only in ONNX.
   EXPECT_THROW(OpTest("Sum").input(Tensor::i64({1}, {1})).build(), Error);
   EXPECT_THROW(OpTest("Mean").input(Tensor::i32({1}, {1})).build(), Error);
+  EXPECT_THROW(OpTest("Sum").input(Tensor::u8({1}, {1})).build(), Error);
+  EXPECT_THROW(OpTest("Mean").input(bits16(DType::kFloat16, {1}, {0x3c00})).build(), Error);
+  // Min/Max inputs of different small types.
+  EXPECT_THROW(OpTest("Min").input(Tensor::u8({1}, {1})).input(Tensor::of<int8_t>({1}, {1})).build(), Error);
+  EXPECT_THROW(OpTest("Max").input(bits16(DType::kFloat16, {1}, {0})).input(bits16(DType::kBFloat16, {1}, {0})).build(),
+               Error);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -95,7 +97,7 @@ TEST(Where, Rejections) {
 // ---- Cast ----
 
 // ONNX TensorProto data type codes.
-constexpr int64_t kFloat = 1, kUInt8 = 2, kInt8 = 3, kInt32 = 6, kInt64 = 7, kBool = 9;
+constexpr int64_t kFloat = 1, kUInt8 = 2, kInt8 = 3, kInt32 = 6, kInt64 = 7, kBool = 9, kFloat16 = 10, kBFloat16 = 16;
 
 Tensor cast(const Tensor& x, int64_t to) { return OpTest("Cast").input(x).attr("to", to).run()[0]; }
 
@@ -166,6 +168,12 @@ Tensor holding(DType dtype, const std::vector<int>& values) {
     } else if (dtype == DType::kInt32) {
       const int32_t x = v;
       std::memcpy(at, &x, sizeof x);
+    } else if (dtype == DType::kFloat16 || dtype == DType::kBFloat16) {
+      // The bit patterns, worked out by hand: sign, exponent, mantissa.
+      static const std::map<int, uint16_t> kHalf = {{0, 0x0000}, {1, 0x3c00}, {2, 0x4000}, {5, 0x4500}, {100, 0x5640}};
+      static const std::map<int, uint16_t> kBrain = {{0, 0x0000}, {1, 0x3f80}, {2, 0x4000}, {5, 0x40a0}, {100, 0x42c8}};
+      const uint16_t bits = (dtype == DType::kFloat16 ? kHalf : kBrain).at(v);
+      std::memcpy(at, &bits, sizeof bits);
     } else {
       *at = static_cast<uint8_t>(dtype == DType::kBool ? (v != 0) : v);
     }
@@ -173,13 +181,14 @@ Tensor holding(DType dtype, const std::vector<int>& values) {
   return t;
 }
 
-// Every pair of the six dtypes: checks that dispatch is complete and each path converts.
+// Every pair of the eight dtypes: checks that dispatch is complete and each path converts.
 TEST(Cast, EveryPairOfTypes) {
   const std::vector<int> values = {0, 1, 2, 5, 100};
   const std::vector<int> as_bool = {0, 1, 1, 1, 1};
   const std::vector<std::pair<DType, int64_t>> types = {{DType::kFloat32, kFloat}, {DType::kUInt8, kUInt8},
                                                         {DType::kInt8, kInt8},     {DType::kInt32, kInt32},
-                                                        {DType::kInt64, kInt64},   {DType::kBool, kBool}};
+                                                        {DType::kInt64, kInt64},   {DType::kBool, kBool},
+                                                        {DType::kFloat16, kFloat16}, {DType::kBFloat16, kBFloat16}};
   for (const auto& [from, from_code] : types) {
     for (const auto& [to, to_code] : types) {
       SCOPED_TRACE(std::string(dtype_name(from)) + " -> " + std::string(dtype_name(to)));
@@ -191,17 +200,160 @@ TEST(Cast, EveryPairOfTypes) {
   }
 }
 
+// ---- Cast to and from float16 / bfloat16 (bit patterns worked out by hand) ----
+
+Tensor bits16(DType dtype, const std::vector<uint16_t>& bits) {
+  Tensor t{dtype, {static_cast<int64_t>(bits.size())}, std::vector<uint8_t>(bits.size() * 2)};
+  std::memcpy(t.bytes.data(), bits.data(), t.bytes.size());
+  return t;
+}
+Tensor f32_bits(const std::vector<uint32_t>& bits) {
+  std::vector<float> v;
+  for (uint32_t b : bits) v.push_back(std::bit_cast<float>(b));
+  return Tensor::f32({static_cast<int64_t>(v.size())}, v);
+}
+std::vector<uint32_t> bits_of(const std::vector<float>& v) {
+  std::vector<uint32_t> bits;
+  for (float f : v) bits.push_back(std::bit_cast<uint32_t>(f));
+  return bits;
+}
+
+TEST(Cast, FloatToFloat16RoundsToNearestEven) {
+  const Tensor y = cast(Tensor::f32({10}, {1.0f, -2.0f, 0.1f, 65504.0f, 65519.0f, 65520.0f, 1e6f,
+                                          1.0f + 0x1p-11f,              // halfway 0x3c00 / 0x3c01: even
+                                          1.0f + 3 * 0x1p-11f,          // halfway 0x3c01 / 0x3c02: even
+                                          1.0f + 0x1p-11f + 0x1p-20f}),  // just above halfway: up
+                        kFloat16);
+  EXPECT_EQ(y.dtype, DType::kFloat16);
+  EXPECT_EQ(y.values<uint16_t>(),
+            (std::vector<uint16_t>{0x3c00, 0xc000, 0x2e66, 0x7bff, 0x7bff, 0x7c00, 0x7c00, 0x3c00, 0x3c02, 0x3c01}));
+}
+
+TEST(Cast, FloatToFloat16SpecialAndSubnormal) {
+  const Tensor y = cast(Tensor::f32({11}, {kInf, -kInf, -0.0f, 0x1p-24f, 0x1p-25f, 1.5f * 0x1p-25f, 3 * 0x1p-25f,
+                                          0x1p-14f, 0x1p-14f - 0x1p-25f,  // halfway 0x03ff / 0x0400: even
+                                          1e-30f, -std::numeric_limits<float>::denorm_min()}),
+                        kFloat16);
+  EXPECT_EQ(y.values<uint16_t>(),
+            (std::vector<uint16_t>{0x7c00, 0xfc00, 0x8000, 0x0001, 0x0000, 0x0001, 0x0002, 0x0400, 0x0400, 0x0000, 0x8000}));
+  // NaN stays NaN, sign kept: exponent all ones, mantissa nonzero.
+  const std::vector<uint16_t> nan = cast(Tensor::f32({2}, {kNaN, -kNaN}), kFloat16).values<uint16_t>();
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(nan[i] & 0x7c00, 0x7c00);
+    EXPECT_NE(nan[i] & 0x03ff, 0);
+    EXPECT_EQ((nan[i] & 0x8000) != 0, i == 1);
+  }
+}
+
+TEST(Cast, Float16ToFloatIsExact) {
+  const Tensor y = cast(bits16(DType::kFloat16, {0x3c00, 0x7bff, 0x0001, 0x03ff, 0x8000, 0x7c00, 0xfc00, 0x3555, 0xbe00}),
+                        kFloat);
+  EXPECT_EQ(y.dtype, DType::kFloat32);
+  EXPECT_EQ(bits_of(y.values<float>()),
+            bits_of({1.0f, 65504.0f, 0x1p-24f, 1023 * 0x1p-24f, -0.0f, kInf, -kInf, 0.333251953125f, -1.5f}));
+  const std::vector<float> nan = cast(bits16(DType::kFloat16, {0x7e00, 0xfc01}), kFloat).values<float>();
+  EXPECT_TRUE(std::isnan(nan[0]));
+  EXPECT_TRUE(std::isnan(nan[1]) && std::signbit(nan[1]));
+}
+
+// Every float16 value, decoded here from its fields with ldexp.
+double decode_half(uint16_t h) {
+  const int exponent = (h >> 10) & 0x1f, mantissa = h & 0x3ff;
+  const double magnitude = exponent == 0 ? std::ldexp(mantissa, -24) : std::ldexp(1024 + mantissa, exponent - 25);
+  return (h & 0x8000) ? -magnitude : magnitude;
+}
+
+TEST(Cast, EveryFloat16ValueToFloatAndBack) {
+  std::vector<uint16_t> all;
+  for (uint32_t h = 0; h < 0x10000; ++h) {
+    if (((h >> 10) & 0x1f) != 0x1f) all.push_back(static_cast<uint16_t>(h));  // finite ones
+  }
+  const std::vector<float> as_float = cast(bits16(DType::kFloat16, all), kFloat).values<float>();
+  for (size_t i = 0; i < all.size(); ++i) ASSERT_EQ(static_cast<double>(as_float[i]), decode_half(all[i])) << all[i];
+  EXPECT_EQ(cast(Tensor::f32({static_cast<int64_t>(all.size())}, as_float), kFloat16).values<uint16_t>(), all);
+}
+
+// Halfway between two neighbouring positive float16 values (exact in float), the one with
+// the even mantissa wins; a hair either side, the nearer one.
+TEST(Cast, EveryFloat16MidpointRoundsToEven) {
+  std::vector<float> mid, below, above;
+  for (uint16_t h = 0; h < 0x7bff; ++h) {
+    const double m = (decode_half(h) + decode_half(static_cast<uint16_t>(h + 1))) / 2;
+    mid.push_back(static_cast<float>(m));
+    below.push_back(std::nextafter(static_cast<float>(m), 0.0f));
+    above.push_back(std::nextafter(static_cast<float>(m), kInf));
+  }
+  const auto n = static_cast<int64_t>(mid.size());
+  const std::vector<uint16_t> y_mid = cast(Tensor::f32({n}, mid), kFloat16).values<uint16_t>();
+  const std::vector<uint16_t> y_below = cast(Tensor::f32({n}, below), kFloat16).values<uint16_t>();
+  const std::vector<uint16_t> y_above = cast(Tensor::f32({n}, above), kFloat16).values<uint16_t>();
+  for (uint16_t h = 0; h < 0x7bff; ++h) {
+    ASSERT_EQ(y_mid[h], (h % 2 == 0) ? h : h + 1) << h;
+    ASSERT_EQ(y_below[h], h) << h;
+    ASSERT_EQ(y_above[h], h + 1) << h;
+  }
+}
+
+TEST(Cast, FloatToBFloat16RoundsToNearestEven) {
+  const Tensor y = cast(f32_bits({0x3f800000, 0x3f808000, 0x3f818000, 0x3f808001, 0xc0400000, 0x7f7fffff, 0x7f800000,
+                                  0x80000000, 0x00010000}),
+                        kBFloat16);
+  EXPECT_EQ(y.dtype, DType::kBFloat16);
+  EXPECT_EQ(y.values<uint16_t>(),
+            (std::vector<uint16_t>{0x3f80, 0x3f80, 0x3f82, 0x3f81, 0xc040, 0x7f80, 0x7f80, 0x8000, 0x0001}));
+  // NaN, even one whose payload lies only in the low 16 bits, stays NaN (quiet), sign kept.
+  EXPECT_EQ(cast(f32_bits({0x7f800001, 0xffc00000}), kBFloat16).values<uint16_t>(), (std::vector<uint16_t>{0x7fc0, 0xffc0}));
+}
+
+TEST(Cast, BFloat16ToFloatIsExact) {
+  const Tensor y = cast(bits16(DType::kBFloat16, {0x3f80, 0xc040, 0x7f80, 0x8000, 0x0001, 0x3eab}), kFloat);
+  EXPECT_EQ(bits_of(y.values<float>()),
+            (std::vector<uint32_t>{0x3f800000, 0xc0400000, 0x7f800000, 0x80000000, 0x00010000, 0x3eab0000}));
+  EXPECT_TRUE(std::isnan(cast(bits16(DType::kBFloat16, {0x7fc1}), kFloat).values<float>()[0]));
+}
+
+TEST(Cast, IntegersToFloat16) {
+  // 2049 and 2051 lie halfway between float16 neighbours (spacing 2 above 2048): ties to even.
+  EXPECT_EQ(cast(Tensor::i32({5}, {2049, 2051, 70000, -65504, -3}), kFloat16).values<uint16_t>(),
+            (std::vector<uint16_t>{0x6800, 0x6802, 0x7c00, 0xfbff, 0xc200}));
+  EXPECT_EQ(cast(Tensor::i64({2}, {int64_t{1} << 40, 100}), kFloat16).values<uint16_t>(),
+            (std::vector<uint16_t>{0x7c00, 0x5640}));
+  EXPECT_EQ(cast(Tensor::of<int8_t>({2}, {-128, 127}), kBFloat16).values<uint16_t>(), (std::vector<uint16_t>{0xc300, 0x42fe}));
+}
+
+TEST(Cast, Float16ToIntegersAndBool) {
+  const Tensor h = bits16(DType::kFloat16, {0x5640, 0xfc00, 0x7e00, 0xbe00, 0x7bff});  // 100, -inf, NaN, -1.5, 65504
+  EXPECT_EQ(cast(h, kInt32).values<int32_t>(),
+            (std::vector<int32_t>{100, std::numeric_limits<int32_t>::min(), 0, -1, 65504}));
+  EXPECT_EQ(cast(h, kInt8).values<int8_t>(), (std::vector<int8_t>{100, -128, 0, -1, 127}));
+  EXPECT_EQ(cast(bits16(DType::kFloat16, {0x8000, 0x0001, 0x7e00}), kBool).values<uint8_t>(),
+            (std::vector<uint8_t>{0, 1, 1}));
+  EXPECT_EQ(cast(bits16(DType::kBFloat16, {0xc2c8, 0x4f80}), kInt64).values<int64_t>(),  // -100, 2^32
+            (std::vector<int64_t>{-100, int64_t{1} << 32}));
+}
+
+TEST(Cast, BetweenFloat16AndBFloat16) {
+  // 0.333251953125 (float16 0x3555) rounds up in bfloat16 to 0.333984375 (0x3eab), which
+  // float16 holds exactly (0x3558). bfloat16's largest finite value overflows float16.
+  EXPECT_EQ(cast(bits16(DType::kFloat16, {0x3555, 0xfc00}), kBFloat16).values<uint16_t>(),
+            (std::vector<uint16_t>{0x3eab, 0xff80}));
+  EXPECT_EQ(cast(bits16(DType::kBFloat16, {0x3eab, 0x7f7f}), kFloat16).values<uint16_t>(),
+            (std::vector<uint16_t>{0x3558, 0x7c00}));
+  // To the same type: bit for bit, a signaling NaN's payload included.
+  EXPECT_EQ(cast(bits16(DType::kFloat16, {0x7c01, 0x3555}), kFloat16).values<uint16_t>(),
+            (std::vector<uint16_t>{0x7c01, 0x3555}));
+}
+
 TEST(Cast, Rejections) {
   const Tensor x = Tensor::f32({2}, {1, 2});
   EXPECT_THROW(OpTest("Cast").input(x).build(), Error);                        // `to` is required
-  EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{10}).build(), Error);  // FLOAT16
   EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{11}).build(), Error);  // DOUBLE
   EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{8}).build(), Error);   // STRING
+  EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{4}).build(), Error);   // UINT16
   EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{0}).build(), Error);
   EXPECT_THROW(OpTest("Cast").input(x).attr("to", 1.0f).build(), Error);  // wrong attribute type
   EXPECT_THROW(OpTest("Cast").input(x).attr("to", int64_t{1}).attr("saturate", int64_t{1}).build(), Error);  // opset 19
-  const Tensor half{DType::kFloat16, {2}, std::vector<uint8_t>(4)};
-  EXPECT_THROW(OpTest("Cast").input(half).attr("to", kFloat).build(), Error);
+  EXPECT_THROW(OpTest("Cast").input(bits16(DType::kFloat16, {0, 0})).attr("to", int64_t{11}).build(), Error);
   EXPECT_THROW(OpTest("Cast").input(x).input(x).attr("to", kFloat).build(), Error);
 }
 

@@ -8,9 +8,11 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "omni/npy.h"
@@ -32,6 +34,12 @@ options:
   --runs N               timed runs after one warm-up run (default 10)
   --threads N            threads for run() (default 1)
   --reference            use the reference kernels only (the oracle; slow)
+  --task NAME            run task NAME (one of the model metadata's task_names): sets
+                         the task input (metadata task_input), which then needs no --input
+  --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)
+                         uses the task's running statistics; adapt normalizes with each
+                         run's batch statistics and updates the running ones, so every
+                         run (warm-up included) adapts and the outputs are the last run's
   --steps                list each step with the kernel chosen for it
   -h, --help             show this help
 )";
@@ -45,6 +53,8 @@ struct Options {
   int runs = 10;
   omni::SessionOptions session;
   bool list_steps = false;
+  std::string task;
+  std::optional<omni::DabnMode> dabn;
 };
 
 [[noreturn]] void usage_error(const std::string& message) {
@@ -90,6 +100,12 @@ Options parse_args(int argc, char** argv) {
       o.session.threads = static_cast<int>(parse_int(a, next(), 1, 256));
     } else if (a == "--reference") {
       o.session.kernels = omni::KernelChoice::kReference;
+    } else if (a == "--task") {
+      o.task = next();
+    } else if (a == "--dabn") {
+      const std::string v = next();
+      if (v != "freeze" && v != "adapt") usage_error("--dabn takes freeze or adapt, got '" + v + "'");
+      o.dabn = v == "adapt" ? omni::DabnMode::kAdapt : omni::DabnMode::kFreeze;
     } else if (a == "--steps") {
       o.list_steps = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -141,12 +157,22 @@ int run(const Options& o) {
   omni::Session session = omni::Session::load(o.model, o.session);
 
   std::map<std::string, std::string> given(o.inputs.begin(), o.inputs.end());
+  std::string task_input;  // the input --task writes
+  if (!o.task.empty()) {
+    const auto& meta = session.metadata();
+    const auto it = meta.find("task_input");
+    const auto* name = it == meta.end() ? nullptr : std::get_if<std::string>(&it->second);
+    task_input = name && !name->empty() ? *name : "task";
+    if (given.count(task_input)) throw omni::Error("--task and --input " + task_input + "=... both set the task: give one");
+  }
   std::mt19937 rng(o.seed);
   std::vector<std::string> missing;
   for (size_t i = 0; i < session.num_inputs(); ++i) {
     const omni::TensorView t = session.input(i);
     auto it = given.find(std::string(t.name()));
-    if (it != given.end()) {
+    if (t.name() == task_input) {
+      continue;  // set_task below
+    } else if (it != given.end()) {
       feed(t, it->second);
       given.erase(it);
     } else if (o.random_inputs) {
@@ -161,6 +187,8 @@ int run(const Options& o) {
     for (const auto& m : missing) list += "\n  " + m;
     throw omni::Error("no data for these inputs (give --input NAME=FILE.npy or --random-inputs):" + list);
   }
+  if (!o.task.empty()) session.set_task(o.task);
+  if (o.dabn) session.set_dabn_mode(*o.dabn);
 
   if (o.list_steps) {
     for (const omni::StepInfo& s : session.steps()) std::printf("  %-40s %s\n", s.node.c_str(), s.kernel.c_str());
@@ -182,6 +210,10 @@ int run(const Options& o) {
 
   std::printf("model: %s  (%zu steps, %d thread%s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
               o.session.threads == 1 ? "" : "s");
+  if (!o.task.empty() || o.dabn) {
+    std::printf("task: %s  dabn: %s\n", o.task.empty() ? "(from the inputs)" : o.task.c_str(),
+                session.dabn_mode() == omni::DabnMode::kAdapt ? "adapt" : "freeze");
+  }
   for (size_t i = 0; i < session.num_outputs(); ++i) {
     const omni::TensorView t = session.output(i);
     std::printf("output %s: %s%s", std::string(t.name()).c_str(), std::string(omni::dtype_name(t.dtype())).c_str(),

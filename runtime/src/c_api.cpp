@@ -9,6 +9,10 @@ struct omni_session {
   omni::Session session;
 };
 
+struct omni_dabn_snapshot {
+  omni::DabnSnapshot snapshot;
+};
+
 namespace {
 
 thread_local std::string last_error;
@@ -85,6 +89,43 @@ omni_status omni_session_run(omni_session* session) {
 }
 
 size_t omni_session_arena_bytes(const omni_session* session) { return session ? session->session.arena_bytes() : 0; }
+
+omni_status omni_session_set_task(omni_session* session, const char* name) {
+  if (!session || !name) return null_argument(!session ? "session" : "name");
+  return guarded([&] { session->session.set_task(name); });
+}
+
+omni_status omni_session_set_task_embedding(omni_session* session, const float* embedding, size_t length) {
+  if (!session || (!embedding && length)) return null_argument(!session ? "session" : "embedding");
+  return guarded([&] { session->session.set_task_embedding(std::span<const float>(embedding, length)); });
+}
+
+omni_status omni_session_set_dabn_mode(omni_session* session, omni_dabn_mode mode) {
+  if (!session) return null_argument("session");
+  return guarded([&] {
+    omni::check(mode == OMNI_DABN_FREEZE || mode == OMNI_DABN_ADAPT,
+                "the DABN mode must be OMNI_DABN_FREEZE or OMNI_DABN_ADAPT, got " + std::to_string(static_cast<int>(mode)));
+    session->session.set_dabn_mode(mode == OMNI_DABN_ADAPT ? omni::DabnMode::kAdapt : omni::DabnMode::kFreeze);
+  });
+}
+
+omni_status omni_session_reset_dabn(omni_session* session) {
+  if (!session) return null_argument("session");
+  return guarded([&] { session->session.reset_dabn(); });
+}
+
+omni_status omni_session_snapshot_dabn(const omni_session* session, omni_dabn_snapshot** out) {
+  if (!session || !out) return null_argument(!session ? "session" : "out");
+  *out = nullptr;
+  return guarded([&] { *out = new omni_dabn_snapshot{session->session.snapshot_dabn()}; });
+}
+
+omni_status omni_session_restore_dabn(omni_session* session, const omni_dabn_snapshot* snapshot) {
+  if (!session || !snapshot) return null_argument(!session ? "session" : "snapshot");
+  return guarded([&] { session->session.restore_dabn(snapshot->snapshot); });
+}
+
+void omni_dabn_snapshot_free(omni_dabn_snapshot* snapshot) { delete snapshot; }
 
 const char* omni_last_error(void) { return last_error.c_str(); }
 

@@ -1,7 +1,9 @@
 // Session: load once (schedule, kernel choice, prepack, memory plan), then run() walks a
-// flat list of prepared steps over one arena.
+// flat list of prepared steps over one arena. Stateful kernels (DABN) get their state
+// writable in run() and the Session's task/DABN calls as ControlCommands between runs.
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 
 #include "memory_planner.h"
@@ -23,6 +25,13 @@ struct Step {
   std::string label;
 };
 
+// One DABN layer: its step, its number of tasks, how many floats its saved state takes.
+struct DabnLayer {
+  size_t step = 0;
+  int64_t num_tasks = 0;
+  size_t state_floats = 0;
+};
+
 struct FreeDeleter {
   void operator()(std::byte* p) const { std::free(p); }
 };
@@ -38,7 +47,21 @@ struct Session::Impl {
   std::vector<void*> value_data;  // per value: where its bytes are at run time
   int threads = 1;
 
+  std::vector<DabnLayer> dabn;
+  // The graph input every DABN layer reads as its task, or kNoValue (none, or not one input).
+  graph::ValueId task_input = graph::kNoValue;
+  DabnMode dabn_mode = DabnMode::kFreeze;
+  std::vector<float> task_embedding;  // the one set_task_embedding() routed; empty: the tables
+
   void plan(const SessionOptions& options);
+  void find_dabn_layers(const std::vector<size_t>& order);
+  void require_dabn(const char* call) const {
+    check(!dabn.empty(), std::string(call) + ": the model has no DABN layers");
+  }
+  // Sends `command` to every DABN layer, in step order.
+  void control_dabn(const kernels::ControlCommand& command) const {
+    for (const DabnLayer& layer : dabn) steps[layer.step].kernel->control(*steps[layer.step].state, command);
+  }
   TensorView view(graph::ValueId id) const {
     const graph::Value& v = graph.value(id);
     return TensorView(v.name, v.dtype, v.shape, value_data[id], static_cast<size_t>(graph::numel(v.shape)));
@@ -132,6 +155,27 @@ void Session::Impl::plan(const SessionOptions& options) {
     for (graph::ValueId id : node.outputs) step.outputs.push_back(ref(id));
     if (scratch_request[k] != kUnplanned) step.scratch_offset = memory.offsets[scratch_request[k]];
   }
+  find_dabn_layers(order);
+}
+
+void Session::Impl::find_dabn_layers(const std::vector<size_t>& order) {
+  bool one_task_input = true;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const graph::Node& node = graph.nodes[order[k]];
+    if (node.op != "DABN") continue;
+    const Step& step = steps[k];
+    check(step.kernel->control != nullptr, step.label + ": its kernel '" + std::string(step.kernel->name) +
+                                               "' has no control function, which a DABN kernel needs");
+    std::vector<float> saved;
+    step.kernel->control(*step.state, kernels::SaveState{&saved});
+    dabn.push_back({k, node.attr_int("num_tasks", 0), saved.size()});
+    const graph::ValueId task = node.inputs[1];
+    if (dabn.size() == 1) task_input = task;
+    one_task_input = one_task_input && task == task_input;
+  }
+  const bool is_graph_input =
+      std::find(graph.inputs.begin(), graph.inputs.end(), task_input) != graph.inputs.end();
+  if (!one_task_input || !is_graph_input) task_input = graph::kNoValue;
 }
 
 graph::ValueId Session::Impl::find(const std::vector<graph::ValueId>& ids, std::string_view name, const char* what) const {
@@ -182,8 +226,91 @@ TensorView Session::output(std::string_view name) const {
 void Session::run() {
   std::byte* arena = impl_->arena.get();
   for (const Step& step : impl_->steps) {
-    kernels::RunContext ctx{step.inputs, step.outputs, step.state.get(), arena + step.scratch_offset, impl_->threads};
+    kernels::KernelState* mutable_state = step.kernel->control ? step.state.get() : nullptr;
+    kernels::RunContext ctx{step.inputs, step.outputs, step.state.get(), arena + step.scratch_offset, impl_->threads,
+                            mutable_state};
     step.kernel->run(ctx);
+  }
+}
+
+void Session::set_task(std::string_view name) {
+  Impl& m = *impl_;
+  m.require_dabn("set_task");
+  const auto it = m.graph.metadata.find("task_names");
+  const auto* names = it == m.graph.metadata.end() ? nullptr : std::get_if<std::vector<std::string>>(&it->second);
+  check(names && !names->empty(), "set_task: the model's metadata has no task_names list");
+  std::string known;
+  for (const std::string& n : *names) known += (known.empty() ? "'" : ", '") + n + "'";
+  const auto found = std::find(names->begin(), names->end(), name);
+  check(found != names->end(), "set_task: the model has no task named '" + std::string(name) + "' (its tasks: " + known + ")");
+  check(m.task_input != graph::kNoValue, "set_task: the model's DABN layers do not read their task from one graph input");
+  const TensorView task = m.view(m.task_input);
+  check(task.dtype() == DType::kInt64 && task.numel() == 1,
+        "set_task: the task input '" + std::string(task.name()) + "' is not one int64");
+  const int64_t index = found - names->begin();
+  for (const DabnLayer& layer : m.dabn) {
+    check(index < layer.num_tasks, "set_task: task '" + std::string(name) + "' is number " + std::to_string(index) +
+                                       ", but " + m.steps[layer.step].label + " has " +
+                                       std::to_string(layer.num_tasks) + " tasks");
+  }
+  task.values<int64_t>()[0] = index;
+  m.control_dabn(kernels::SetTaskEmbedding{});
+  m.task_embedding.clear();
+}
+
+void Session::set_task_embedding(std::span<const float> embedding) {
+  Impl& m = *impl_;
+  m.require_dabn("set_task_embedding");
+  check(!embedding.empty(), "set_task_embedding: the embedding is empty");
+  try {
+    m.control_dabn(kernels::SetTaskEmbedding{embedding});
+  } catch (const Error& e) {
+    m.control_dabn(kernels::SetTaskEmbedding{m.task_embedding});  // every layer as it was
+    throw Error(std::string("set_task_embedding: ") + e.what());
+  }
+  m.task_embedding.assign(embedding.begin(), embedding.end());
+}
+
+void Session::set_dabn_mode(DabnMode mode) {
+  Impl& m = *impl_;
+  m.require_dabn("set_dabn_mode");
+  try {
+    m.control_dabn(kernels::SetAdaptation{mode == DabnMode::kAdapt});
+  } catch (const Error& e) {
+    m.control_dabn(kernels::SetAdaptation{m.dabn_mode == DabnMode::kAdapt});
+    throw Error(std::string("set_dabn_mode: ") + e.what());
+  }
+  m.dabn_mode = mode;
+}
+
+DabnMode Session::dabn_mode() const { return impl_->dabn_mode; }
+
+void Session::reset_dabn() { impl_->control_dabn(kernels::ResetState{}); }
+
+DabnSnapshot Session::snapshot_dabn() const {
+  DabnSnapshot snapshot;
+  for (const DabnLayer& layer : impl_->dabn) snapshot.layout_.push_back(layer.state_floats);
+  impl_->control_dabn(kernels::SaveState{&snapshot.values_});
+  return snapshot;
+}
+
+void Session::restore_dabn(const DabnSnapshot& snapshot) {
+  const Impl& m = *impl_;
+  bool same_layout = snapshot.layout_.size() == m.dabn.size();
+  size_t total = 0;
+  for (size_t i = 0; same_layout && i < m.dabn.size(); ++i) {
+    same_layout = snapshot.layout_[i] == m.dabn[i].state_floats;
+    total += m.dabn[i].state_floats;
+  }
+  check(same_layout && total == snapshot.values_.size(),
+        "restore_dabn: the snapshot (" + std::to_string(snapshot.layout_.size()) +
+            " DABN layers) does not fit this model's " + std::to_string(m.dabn.size()) +
+            " DABN layers: it was taken of another model");
+  size_t offset = 0;
+  for (const DabnLayer& layer : m.dabn) {
+    const Step& step = m.steps[layer.step];
+    step.kernel->control(*step.state, kernels::LoadState{std::span(snapshot.values_).subspan(offset, layer.state_floats)});
+    offset += layer.state_floats;
   }
 }
 

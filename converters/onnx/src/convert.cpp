@@ -1,14 +1,17 @@
 // ModelProto -> graph::Graph: opset and op checks first (every unsupported op reported in one
-// error), then initializers, inputs, nodes (each upgraded to its opset-17 form), outputs,
-// metadata, and finally shape inference, which validates the whole graph.
+// error), then initializers, inputs, nodes (each upgraded to its opset-17 form, custom-domain
+// ops mapped to ours), outputs, metadata (metadata.cpp), and finally shape inference, which
+// validates the whole graph.
 #include <climits>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <unordered_set>
 
 #include "attributes.h"
 #include "graph_builder.h"
+#include "metadata.h"
 #include "omni/graph/op_schema.h"
 #include "omni/onnx_import/convert.h"
 
@@ -78,7 +81,29 @@ class UnsupportedOps {
   std::vector<std::pair<std::string, std::vector<std::string>>> entries_;
 };
 
-void check_graph_ops_supported(const onnx::GraphProto& g, std::optional<int64_t> opset) {
+// The versions the model imports of domains other than the default one.
+std::map<std::string, int64_t> other_domain_imports(const onnx::ModelProto& model) {
+  std::map<std::string, int64_t> imports;
+  for (const onnx::OperatorSetIdProto& import : model.opset_import()) {
+    if (is_default_domain(import.domain())) continue;
+    check(imports.emplace(import.domain(), import.version()).second,
+          "the model imports domain '" + import.domain() + "' twice");
+  }
+  return imports;
+}
+
+// The op of our IR a node of another domain maps to; nullopt without a rule for it or when
+// the model does not import the domain at the rule's version.
+std::optional<std::string> custom_op(const onnx::NodeProto& node, const std::map<std::string, int64_t>& imports) {
+  const CustomOpRule* rule = find_custom_op_rule(node.domain(), node.op_type());
+  if (!rule) return std::nullopt;
+  const auto import = imports.find(node.domain());
+  if (import == imports.end() || import->second != rule->domain_version) return std::nullopt;
+  return std::string(rule->ir_op);
+}
+
+void check_graph_ops_supported(const onnx::GraphProto& g, std::optional<int64_t> opset,
+                               const std::map<std::string, int64_t>& imports) {
   const graph::OpRegistry& registry = graph::OpRegistry::global();
   UnsupportedOps unsupported;
   for (int k = 0; k < g.node_size(); ++k) {
@@ -91,7 +116,18 @@ void check_graph_ops_supported(const onnx::GraphProto& g, std::optional<int64_t>
       continue;
     }
     if (!is_default_domain(node.domain())) {
-      unsupported.add(op + " (domain '" + node.domain() + "')", name);
+      if (custom_op(node, imports)) continue;
+      const CustomOpRule* rule = find_custom_op_rule(node.domain(), op);
+      const auto import = imports.find(node.domain());
+      if (rule && import == imports.end()) {
+        unsupported.add(op + " (domain '" + node.domain() + "', which the model does not import)", name);
+      } else if (rule) {
+        unsupported.add(op + " (domain '" + node.domain() + "' version " + std::to_string(import->second) +
+                            "; the converter takes version " + std::to_string(rule->domain_version) + ")",
+                        name);
+      } else {
+        unsupported.add(op + " (domain '" + node.domain() + "')", name);
+      }
       continue;
     }
     check(opset.has_value(), "node '" + name + "' (" + op + ") is in the default ONNX domain, which the model does not import");
@@ -222,11 +258,12 @@ Tensor constant_node_value(const onnx::NodeProto& node, const std::string& where
   return t;
 }
 
-void convert_node(const onnx::NodeProto& proto, size_t index, std::optional<int64_t> opset, GraphBuilder& b,
-                  const std::string& model_dir) {
+void convert_node(const onnx::NodeProto& proto, size_t index, std::optional<int64_t> opset,
+                  const std::map<std::string, int64_t>& imports, GraphBuilder& b, const std::string& model_dir) {
   graph::Node node;
   node.op = proto.op_type();
   node.name = node_name(proto, index);
+  if (std::optional<std::string> ir_op = custom_op(proto, imports)) node.op = std::move(*ir_op);
   const std::string where = node.label();
   const bool default_domain = is_default_domain(proto.domain());
   if (default_domain && node.op == "Constant") {
@@ -325,14 +362,15 @@ onnx::ModelProto read_model(const std::string& path) {
 
 void check_ops_supported(const onnx::ModelProto& model) {
   check(model.has_graph(), "the ONNX model has no graph");
-  check_graph_ops_supported(model.graph(), default_opset(model));
+  check_graph_ops_supported(model.graph(), default_opset(model), other_domain_imports(model));
 }
 
 graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& options) {
   check(model.has_graph(), "the ONNX model has no graph");
   const onnx::GraphProto& g = model.graph();
   const std::optional<int64_t> opset = default_opset(model);
-  check_graph_ops_supported(g, opset);
+  const std::map<std::string, int64_t> imports = other_domain_imports(model);
+  check_graph_ops_supported(g, opset, imports);
   if (g.sparse_initializer_size() > 0) {
     throw UnsupportedError("sparse initializers are not supported ('" + g.sparse_initializer(0).values().name() + "', ...)");
   }
@@ -376,7 +414,9 @@ graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& 
     b.define_input(input.name(), dtype, input_shape(input, type, options));
   }
 
-  for (int k = 0; k < g.node_size(); ++k) convert_node(g.node(k), static_cast<size_t>(k), opset, b, options.model_dir);
+  for (int k = 0; k < g.node_size(); ++k) {
+    convert_node(g.node(k), static_cast<size_t>(k), opset, imports, b, options.model_dir);
+  }
 
   graph::Graph& graph = b.graph();
   check(g.output_size() > 0, "the ONNX graph has no outputs");
@@ -392,6 +432,7 @@ graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& 
   graph.metadata["onnx_producer_version"] = model.producer_version();
   graph.metadata["onnx_opset"] = opset.value_or(0);
   graph.metadata["onnx_ir_version"] = static_cast<int64_t>(model.ir_version());
+  copy_metadata_props(model, graph.metadata);
 
   // Our shapes are static: fold what the exporter computes from shapes at run time (the
   // Shape/Gather/Concat chains feeding Reshape and Slice) while inferring them.

@@ -170,7 +170,18 @@ constexpr OpRule kRules[] = {
     {"Dropout", 7, upgrade_dropout},
 };
 
+// The OmniAdapt policy's DABN (converters/torch/README.md, graph/ops/dabn.cpp).
+constexpr CustomOpRule kCustomRules[] = {
+    {"omniadapt", 1, "DABN", "DABN"},
+};
+
 }  // namespace
+
+const CustomOpRule* find_custom_op_rule(std::string_view domain, std::string_view op) {
+  const auto it = std::find_if(std::begin(kCustomRules), std::end(kCustomRules),
+                               [&](const CustomOpRule& r) { return r.domain == domain && r.op == op; });
+  return it == std::end(kCustomRules) ? nullptr : &*it;
+}
 
 const OpRule* find_op_rule(std::string_view op) {
   const auto it = std::find_if(std::begin(kRules), std::end(kRules), [&](const OpRule& r) { return r.op == op; });

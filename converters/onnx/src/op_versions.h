@@ -8,6 +8,7 @@
 // e.g. added dtypes). Ops without a rule are taken in their latest version only.
 #pragma once
 
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
@@ -27,6 +28,18 @@ struct OpRule {
 
 // The rule of a default-domain op, or nullptr.
 const OpRule* find_op_rule(std::string_view op);
+
+// An op of another producer's domain that is one op of our IR, taken as it is (same inputs,
+// outputs and attributes) when the model imports that domain at `domain_version`.
+struct CustomOpRule {
+  std::string_view domain;
+  int64_t domain_version = 1;
+  std::string_view op;     // its ONNX op type
+  std::string_view ir_op;  // our op (graph/ops/)
+};
+
+// The rule of a custom-domain op, or nullptr.
+const CustomOpRule* find_custom_op_rule(std::string_view domain, std::string_view op);
 
 // Which version of `op` a model importing default-domain `opset` uses; 0 if ONNX has no
 // such op at that opset.

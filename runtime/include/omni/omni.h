@@ -8,8 +8,11 @@
 //   //   load = mmap + verify the file, infer shapes, pick a kernel per node,
 //   //   prepack weights, plan one arena. Everything expensive happens here, once.
 //
+//   session.set_task("pick");                             // a name from metadata "task_names"
+//   session.set_dabn_mode(omni::DabnMode::kAdapt);        // optional: online adaptation
+//
 //   omni::TensorView images = session.input("images");    // lives in the arena
-//   std::span<float> pixels = images.values<float>();     // write your frame here
+//   std::span<uint8_t> pixels = images.values<uint8_t>(); // write your frame here
 //   fill_from_camera(pixels);
 //
 //   session.run();                                        // no heap allocation after the first
@@ -19,9 +22,16 @@
 //
 //   std::printf("arena: %zu bytes\n", session.arena_bytes());
 //
-// Errors (a malformed file, an unknown input name, a dtype mismatch) throw omni::Error with
-// a message naming the problem. run() itself does not throw for a loaded session.
-// A Session is movable, not copyable; use one Session per thread.
+// Tasks (OmniAdapt's DABN layers, converters/torch/README.md): set_task() switches between
+// the trained tasks between runs, without copying any weight; set_task_embedding() routes an
+// unseen 64-d embedding through each DABN's MLP once. In adapt mode each run() normalizes
+// with its own frame's statistics and moves the current task's running statistics towards
+// them (frozen runs later use those); reset_dabn() returns to the trained statistics,
+// snapshot_dabn()/restore_dabn() save and bring back an adapted state.
+//
+// Errors (a malformed file, an unknown input or task name, a dtype mismatch) throw
+// omni::Error with a message naming the problem. run() itself does not throw for a loaded
+// session. A Session is movable, not copyable; use one Session per thread.
 #pragma once
 
 #include <cstddef>
@@ -79,6 +89,28 @@ enum class KernelChoice {
   kReference,  // the plain reference kernels only (the oracle; slow)
 };
 
+// What DABN layers do with their statistics in run().
+enum class DabnMode {
+  kFreeze,  // normalize with the task's running statistics (the default)
+  kAdapt,   // normalize with the run's batch statistics (all views and pixels), then move
+            // the task's running statistics towards them (PyTorch's momentum rule)
+};
+
+// The running statistics of every task of every DABN layer of a session (see
+// Session::snapshot_dabn). Restorable into any session of the same model.
+class DabnSnapshot {
+ public:
+  bool empty() const { return values_.empty(); }
+  // Per DABN layer in run order: running_mean [num_tasks, C], then running_var [num_tasks, C].
+  std::span<const float> values() const& { return values_; }
+  std::span<const float> values() const&& = delete;  // would dangle: keep the snapshot
+
+ private:
+  friend class Session;
+  std::vector<size_t> layout_;  // values per DABN layer, in step order
+  std::vector<float> values_;
+};
+
 struct SessionOptions {
   int threads = 1;
   KernelChoice kernels = KernelChoice::kFastest;
@@ -109,6 +141,29 @@ class Session {
   TensorView output(std::string_view name) const;
 
   void run();
+
+  // --- Tasks and DABN (between runs; none of these runs the model) -------------------
+  // Selects a trained task by name (the model metadata's "task_names"): writes its index
+  // into the graph input every DABN reads as its task, and drops any set_task_embedding().
+  // Throws omni::Error listing the known names for an unknown one, or if the model has no
+  // tasks. (Writing that input directly works too; an index outside [0, num_tasks) makes
+  // run() fill each DABN output, and so the actions, with NaN: it never reads out of bounds.)
+  void set_task(std::string_view name);
+  // Routes an unseen task embedding (embedding_dim values, 64 for OmniAdapt) through every
+  // DABN layer's routing MLP, once, here: the following runs use its gamma/beta with the
+  // running statistics of the current task (choose that with set_task first). Throws
+  // omni::Error for a wrong length or a model without DABN layers.
+  void set_task_embedding(std::span<const float> embedding);
+  // kFreeze (the default) or kAdapt. Throws omni::Error for a model without DABN layers, or
+  // for kAdapt when a DABN layer sees a single value per channel.
+  void set_dabn_mode(DabnMode mode);
+  DabnMode dabn_mode() const;
+  // Every task's running statistics back to the model file's (mode and task stay).
+  void reset_dabn();
+  // The running statistics of all tasks of all DABN layers (empty for a model without them).
+  DabnSnapshot snapshot_dabn() const;
+  // Brings a snapshot back; throws omni::Error if it was taken of another model.
+  void restore_dabn(const DabnSnapshot& snapshot);
 
   // Bytes of the one arena holding every activation, input, output and scratch buffer.
   size_t arena_bytes() const;

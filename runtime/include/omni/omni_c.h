@@ -5,6 +5,7 @@
  *     fprintf(stderr, "%s\n", omni_last_error());
  *     return 1;
  *   }
+ *   omni_session_set_task(s, "pick");         // a name from the metadata's task_names
  *   omni_tensor in;
  *   omni_session_input(s, 0, &in);            // in.data points into the arena
  *   memcpy(in.data, frame, in.bytes);
@@ -61,6 +62,20 @@ omni_status omni_session_input_by_name(const omni_session* session, const char* 
 omni_status omni_session_output_by_name(const omni_session* session, const char* name, omni_tensor* out);
 omni_status omni_session_run(omni_session* session);
 size_t omni_session_arena_bytes(const omni_session* session);
+
+/* Tasks and DABN layers (OmniAdapt), between runs; the semantics of omni::Session's
+ * set_task, set_task_embedding, set_dabn_mode, reset_dabn, snapshot_dabn, restore_dabn. */
+typedef enum omni_dabn_mode { OMNI_DABN_FREEZE = 0, OMNI_DABN_ADAPT = 1 } omni_dabn_mode;
+typedef struct omni_dabn_snapshot omni_dabn_snapshot;
+
+omni_status omni_session_set_task(omni_session* session, const char* name);
+omni_status omni_session_set_task_embedding(omni_session* session, const float* embedding, size_t length);
+omni_status omni_session_set_dabn_mode(omni_session* session, omni_dabn_mode mode);
+omni_status omni_session_reset_dabn(omni_session* session);
+/* *out is a new snapshot, freed with omni_dabn_snapshot_free. */
+omni_status omni_session_snapshot_dabn(const omni_session* session, omni_dabn_snapshot** out);
+omni_status omni_session_restore_dabn(omni_session* session, const omni_dabn_snapshot* snapshot);
+void omni_dabn_snapshot_free(omni_dabn_snapshot* snapshot);
 /* The last error message of the calling thread ("" if none). */
 const char* omni_last_error(void);
 

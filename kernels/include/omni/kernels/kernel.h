@@ -3,12 +3,19 @@
 //                              prepack constant weights, say how much scratch run() needs;
 //   run(RunContext)         -- every run: compute, with no heap allocation.
 // Kernels register themselves with OMNI_REGISTER_KERNEL from their own .cpp file.
+//
+// Most kernels are stateless at run time: run() only reads its KernelState. A stateful
+// kernel (DABN: per-session running statistics, the affine of a task embedding) also sets
+// Kernel::control. Then run() may change its state through RunContext::mutable_state, and
+// the Session sends it ControlCommands between runs (never during one).
 #pragma once
 
 #include <cstddef>
 #include <memory>
 #include <span>
 #include <string_view>
+#include <variant>
+#include <vector>
 
 #include "omni/graph/graph.h"
 #include "omni/kernels/tensor_ref.h"
@@ -46,14 +53,42 @@ struct RunContext {
   const KernelState* state = nullptr;
   void* scratch = nullptr;  // state->scratch_bytes bytes, 64-byte aligned
   int threads = 1;
+  // The same state, writable: set only for kernels with a `control` (stateful ones), null
+  // for every other kernel.
+  KernelState* mutable_state = nullptr;
 
   template <typename S> const S& state_as() const { return static_cast<const S&>(*state); }
+  template <typename S> S& mutable_state_as() const { return static_cast<S&>(*mutable_state); }
 };
+
+// What the Session asks of a stateful kernel between runs. A kernel ignores the commands it
+// has no use for; it may throw omni::Error for a bad argument (before changing anything).
+// SetTaskEmbedding: route this task embedding to the kernel's affine parameters (done here,
+//   once, never per run); an empty span goes back to the per-task tables.
+struct SetTaskEmbedding {
+  std::span<const float> embedding;
+};
+// SetAdaptation: adapt = true updates running statistics in every run; false freezes them.
+struct SetAdaptation {
+  bool adapt = false;
+};
+// ResetState: back to the statistics of the model file.
+struct ResetState {};
+// SaveState: appends the mutable state (as floats) to *out; LoadState takes exactly what
+// SaveState appended (the Session checks the size).
+struct SaveState {
+  std::vector<float>* out = nullptr;
+};
+struct LoadState {
+  std::span<const float> in;
+};
+using ControlCommand = std::variant<SetTaskEmbedding, SetAdaptation, ResetState, SaveState, LoadState>;
 
 using PrepareFn = std::unique_ptr<KernelState> (*)(const PrepareContext&);
 using RunFn = void (*)(const RunContext&);
 // Whether a kernel takes this node (dtype, attributes, CPU features); null: takes every node.
 using SupportsFn = bool (*)(const PrepareContext&);
+using ControlFn = void (*)(KernelState& state, const ControlCommand& command);
 
 struct Kernel {
   std::string_view op;    // the op type it implements
@@ -62,6 +97,7 @@ struct Kernel {
   PrepareFn prepare = nullptr;
   RunFn run = nullptr;
   SupportsFn supports = nullptr;
+  ControlFn control = nullptr;  // set: the kernel is stateful (see the top of this file)
 };
 
 // The reference kernels' priority: every optimized kernel outranks it.

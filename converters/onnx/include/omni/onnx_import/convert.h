@@ -22,7 +22,9 @@
 //   over the last axis and a Reshape back when `axis` is not the last one. Legacy versions
 //   with other semantics (e.g. Add-6's `broadcast`) are refused as unsupported.
 // - Constant nodes become constants. Nodes of domain "ai.omni" are our own IR ops, taken as
-//   they are.
+//   they are; omniadapt::DABN (domain version 1) becomes our DABN op.
+// - metadata_props are copied into the graph metadata: strings, or typed values for the known
+//   keys of an OmniAdapt export (converters/onnx/README.md, "Metadata").
 // - Everything unsupported is reported together: one UnsupportedError lists every op type
 //   (with its version or domain when that is the reason) and the names of its nodes.
 // - External-data tensors are read only from regular files inside the model's own folder
@@ -75,7 +77,7 @@ onnx::ModelProto read_model(const std::string& path);
 // emit (our shapes are static; this runs even when no optimization is asked for), infers and
 // validates shapes, sets the metadata
 // (producer "omni-convert", model_name, onnx_producer_name, onnx_producer_version,
-// onnx_opset, onnx_ir_version).
+// onnx_opset, onnx_ir_version, then the model's metadata_props).
 graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& options = {});
 // The first check of convert_model: throws UnsupportedError listing every unsupported op
 // type with its nodes (no schema in our op set, a legacy version, another domain), or for

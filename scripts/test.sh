@@ -4,12 +4,15 @@
 #   ./scripts/test.sh               # everything
 #   ./scripts/test.sh -R Conv       # extra arguments go to both ctest runs
 #   OMNI_SKIP_AARCH64=1 ./scripts/test.sh
+#   OMNI_SLOW_TESTS=1 ./scripts/test.sh   # also the tests labelled slow (480x640 parity, ~12 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 BUILD_DIR=${OMNI_BUILD_DIR:-build}
 echo "== x86-64 tests"
-ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "$@"
+SLOW=(-LE slow)
+[ "${OMNI_SLOW_TESTS:-0}" = 1 ] && SLOW=()
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${SLOW[@]}" "$@"
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
   echo "== aarch64 cross build (NEON), tests under qemu-aarch64"

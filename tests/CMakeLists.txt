@@ -33,6 +33,13 @@ endif()
 
 # The loader tests hand-craft files with the generated schema.
 target_link_libraries(model_file_test PRIVATE omni_model_schema ZLIB::ZLIB)
+# The tests that count heap allocations replace the allocation functions.
+add_library(omni_allocation_counter OBJECT support/allocation_counter.cpp)
+target_include_directories(omni_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+foreach(test zero_allocation_test dabn_session_test)
+  target_link_libraries(${test} PRIVATE omni_allocation_counter)
+endforeach()
+
 # The planner is internal to the runtime; its test reaches into runtime/src.
 target_include_directories(memory_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_sources(c_api_test PRIVATE runtime/c_api_compiles.c)

@@ -3,68 +3,17 @@
 // file, the C API, and no heap allocation in run() in adapt mode.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
-#include <new>
 
 #include "omni/graph/graph.h"
 #include "omni/graph/model_file.h"
 #include "omni/omni.h"
 #include "omni/omni_c.h"
+#include "allocation_counter.h"
 #include "op_test.h"
-
-// Counts every allocation while `counting` is set (as tests/runtime/zero_allocation_test.cpp).
-extern "C" void* __libc_malloc(size_t);
-extern "C" void* __libc_calloc(size_t, size_t);
-extern "C" void* __libc_realloc(void*, size_t);
-extern "C" void* __libc_memalign(size_t, size_t);
-extern "C" void __libc_free(void*);
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-void note() {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t m) {
-  note();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  note();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, size_t a, size_t n) {
-  note();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : ENOMEM;
-}
-}
-void* operator new(size_t n) {
-  note();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](size_t n) { return operator new(n); }
-// __libc_free, not free: GCC would see free() paired with operator new and warn.
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, size_t) noexcept { __libc_free(p); }
 
 namespace omni {
 namespace {
@@ -283,20 +232,16 @@ long allocations_during_adapt_runs(int threads) {
   s.set_task_embedding(std::vector<float>{1, -1, 0.5f, 2});
   s.set_dabn_mode(DabnMode::kAdapt);
   s.run();
-  allocations = 0;
-  counting = true;
-  s.run();
-  s.run();
-  counting = false;
-  return allocations.load();
+  return testing::count_allocations([&] {
+    s.run();
+    s.run();
+  });
 }
 
 TEST(DabnSession, AdaptRunsAllocateNothing) {
-  counting = true;
-  void* volatile p = std::malloc(16);  // the hook counts
-  counting = false;
+  void* volatile p = nullptr;
+  EXPECT_GE(testing::count_allocations([&] { p = std::malloc(16); }), 1);  // the hook counts
   std::free(p);
-  EXPECT_GE(allocations.load(), 1);
   EXPECT_EQ(allocations_during_adapt_runs(1), 0);
   EXPECT_EQ(allocations_during_adapt_runs(2), 0);
 }

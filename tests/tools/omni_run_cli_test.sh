@@ -4,21 +4,7 @@
 set -u
 RUN=$1
 DEMO=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-
-# expect CODE PATTERN -- command...: the exit code is CODE and the output matches PATTERN.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  [ "$rc" -eq "$code" ] || fail "'$*' exited $rc, expected $code; output: $out"
-  echo "$out" | grep -qE -- "$pattern" || fail "'$*' output lacks /$pattern/: $out"
-}
+. "$(dirname "$0")/cli_expect.sh"
 
 expect 0 "usage: omni-run" -- "$RUN" --help
 expect 0 "usage: omni-demo-model" -- "$DEMO" --help

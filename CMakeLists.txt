@@ -16,6 +16,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(OMNI_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(OMNI_BUILD_APPS "Build the command-line tools" ON)
+option(OMNI_BUILD_BENCH "Build the Google Benchmark suites (bench/)" ON)
 
 # Op schemas and kernels are declared with designated initializers that rely on member
 # defaults; GCC 12 would warn about every omitted member.
@@ -53,4 +54,8 @@ endif()
 if(OMNI_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(OMNI_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()

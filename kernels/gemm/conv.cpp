@@ -1,0 +1,276 @@
+// Conv and FusedConv (Y = act(Conv(X, W, B) + R)) as packed SGEMM, per image:
+//   Y[M = filters, N = out_h * out_w] = W[M, K = channels * kernel_h * kernel_w] * cols[K, N]
+// W is packed into A panels once at load. cols is the image itself for a 1x1 stride-1 unpadded
+// conv ("1x1"), else the im2col matrix, written straight into packed B panels in the arena
+// scratch ("im2col"); when one macro tile spans all of M, each tile packs its own panels just
+// before it uses them. Bias, residual and ReLU are the GEMM's epilogue, applied to each tile
+// at its last K block, so the output is written once.
+//
+// Supports float32 1-D and 2-D convs with group == 1 and constant weights, on an ISA with an
+// SGEMM micro-kernel; everything else falls back to the reference kernels.
+#include <algorithm>
+#include <string>
+
+#include "omni/graph/spatial.h"
+#include "omni/kernels/cpu_features.h"
+#include "omni/kernels/registry.h"
+#include "sgemm.h"
+
+namespace omni::kernels {
+namespace {
+
+using gemm::SgemmPlan;
+using graph::WindowAxis;
+
+struct ConvGemmState : KernelState {
+  SgemmPlan plan;
+  gemm::AlignedFloats packed_w;
+  int64_t batch = 0, channels = 0, filters = 0;
+  WindowAxis ah, aw;  // height (unit for 1-D convs) and width
+  // im2col reads a zero-padded copy of the image (source_h x source_w per channel, in the
+  // scratch after the packed panels) when the conv pads, else the image itself.
+  bool padded_copy = false;
+  int64_t source_h = 0, source_w = 0;
+  size_t packed_floats = 0;
+  bool pointwise = false;
+  bool has_bias = false, has_residual = false, relu = false;
+};
+
+std::vector<WindowAxis> conv_axes(const PrepareContext& ctx) {
+  const graph::Shape& x = ctx.input(0).shape;
+  const graph::Shape& w = ctx.input(1).shape;
+  return graph::pad_window_rank(graph::window_geometry(ctx.node(), graph::Shape(x.begin() + 2, x.end()),
+                                                      std::vector<int64_t>(w.begin() + 2, w.end())),
+                                2);
+}
+
+using PackPanelFn = void (*)(const ConvGemmState&, const float*, int64_t, float*);
+PackPanelFn im2col_packer(int nr, int64_t stride);
+
+bool supports_conv_gemm(const PrepareContext& ctx, Isa isa) {
+  if (active_isa() != isa || !gemm::sgemm_microkernel(isa) || !im2col_packer(gemm::sgemm_microkernel(isa)->nr, 1)) {
+    return false;
+  }
+  const graph::Shape& x = ctx.input(0).shape;
+  if (x.size() != 3 && x.size() != 4) return false;
+  if (ctx.input(0).dtype != DType::kFloat32 || !ctx.input(1).is_constant()) return false;
+  if (ctx.node().attr_int("group", 1) != 1) return false;
+  if (ctx.node().op == "FusedConv") {
+    const std::string activation = ctx.node().attr_string("activation", "");
+    if (!activation.empty() && activation != "Relu") return false;
+  }
+  return true;
+}
+
+bool is_pointwise(const std::vector<WindowAxis>& axes) {
+  return std::all_of(axes.begin(), axes.end(), [](const WindowAxis& a) {
+    return a.kernel == 1 && a.stride == 1 && a.pad_begin == 0 && a.input == a.output;
+  });
+}
+
+template <Isa kIsa> bool supports_pointwise(const PrepareContext& ctx) {
+  return supports_conv_gemm(ctx, kIsa) && is_pointwise(conv_axes(ctx));
+}
+template <Isa kIsa> bool supports_im2col(const PrepareContext& ctx) { return supports_conv_gemm(ctx, kIsa); }
+
+template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
+  auto s = std::make_unique<ConvGemmState>();
+  const graph::Shape& x = ctx.input(0).shape;
+  const graph::Shape& w = ctx.input(1).shape;
+  const std::vector<WindowAxis> axes = conv_axes(ctx);
+  s->ah = axes[0];
+  s->aw = axes[1];
+  s->batch = x[0];
+  s->channels = x[1];
+  s->filters = w[0];
+  s->pointwise = is_pointwise(axes);
+  s->has_bias = ctx.has_input(2);
+  s->has_residual = ctx.has_input(3);
+  s->relu = ctx.node().attr_string("activation", "") == "Relu";
+  s->padded_copy = s->ah.pad_begin + s->ah.pad_end + s->aw.pad_begin + s->aw.pad_end > 0;
+  s->source_h = s->ah.input + s->ah.pad_begin + s->ah.pad_end;
+  s->source_w = s->aw.input + s->aw.pad_begin + s->aw.pad_end;
+
+  const int64_t k = s->channels * s->ah.kernel * s->aw.kernel;
+  s->plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, s->filters), s->filters, s->ah.output * s->aw.output, k);
+  // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
+  s->packed_w = gemm::AlignedFloats(s->plan.packed_a_floats());
+  s->plan.pack_a({ctx.input(1).constant->as<float>(), k, 1}, s->packed_w.data());
+  s->packed_floats = s->plan.packed_b_floats();
+  const size_t copy_floats = s->padded_copy ? static_cast<size_t>(s->channels * s->source_h * s->source_w) : 0;
+  s->scratch_bytes = (s->packed_floats + copy_floats) * sizeof(float);
+  return s;
+}
+
+// The image with its zero padding around each channel plane.
+void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, float* source) {
+  const float* in = image + c * s.ah.input * s.aw.input;
+  float* out = source + c * s.source_h * s.source_w;
+  std::fill(out, out + s.ah.pad_begin * s.source_w, 0.0f);
+  for (int64_t h = 0; h < s.ah.input; ++h) {
+    float* row = out + (h + s.ah.pad_begin) * s.source_w;
+    std::fill(row, row + s.aw.pad_begin, 0.0f);
+    std::copy(in + h * s.aw.input, in + (h + 1) * s.aw.input, row + s.aw.pad_begin);
+    std::fill(row + s.aw.pad_begin + s.aw.input, row + s.source_w, 0.0f);
+  }
+  std::fill(out + (s.ah.pad_begin + s.ah.input) * s.source_w, out + s.source_h * s.source_w, 0.0f);
+}
+
+// Panel q of the im2col matrix of one image, packed: row k = (c, kh, kw) holds, for each of
+// the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h][ow * stride_w +
+// kw * dil_w] of the padded source, so every read is in bounds. The panel's pixels are a few
+// runs along output rows; a run reads one source row at a step of stride_w, the same run for
+// every k, moved by the tap's offset. Columns past the end of N are zero (their columns of C
+// are never stored; zeros keep stale scratch, NaN or denormal, out of the arithmetic).
+template <int NR, int kStride>  // kStride: stride_w when 1 or 2 (vectorizable copies), else 0
+void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, float* packed) {
+  const WindowAxis& ah = s.ah;
+  const WindowAxis& aw = s.aw;
+  const int64_t stride = kStride ? kStride : aw.stride;
+  const int64_t col0 = q * NR;
+  const int64_t cols = std::min<int64_t>(NR, s.plan.n() - col0);
+  struct Run {
+    int64_t dst, src, length;
+  };
+  Run runs[NR];
+  int num_runs = 0;
+  for (int64_t i = 0; i < cols;) {
+    const int64_t pixel = col0 + i;
+    const int64_t oh = pixel / aw.output, ow = pixel % aw.output;
+    const int64_t length = std::min(cols - i, aw.output - ow);
+    runs[num_runs++] = {i, oh * ah.stride * s.source_w + ow * stride, length};
+    i += length;
+  }
+  const int64_t kc = s.plan.kernel().kc;
+  int64_t kk = 0;  // the row k, and where it goes in its K block
+  float* dst = packed + s.plan.b_block_offset(q, 0);
+  for (int64_t c = 0; c < s.channels; ++c) {
+    const float* plane = source + c * s.source_h * s.source_w;
+    for (int64_t kh = 0; kh < ah.kernel; ++kh) {
+      for (int64_t kw = 0; kw < aw.kernel; ++kw, dst += NR) {
+        if (kk > 0 && kk % kc == 0) dst = packed + s.plan.b_block_offset(q, kk / kc);
+        ++kk;
+        const float* tap = plane + kh * ah.dilation * s.source_w + kw * aw.dilation;
+        if (num_runs == 1 && cols == NR && kStride == 1) {  // the common case: a fixed-size copy
+          const float* src = tap + runs[0].src;
+          for (int i = 0; i < NR; ++i) dst[i] = src[i];
+          continue;
+        }
+        for (int r = 0; r < num_runs; ++r) {
+          const float* src = tap + runs[r].src;
+          float* out = dst + runs[r].dst;
+          for (int64_t i = 0; i < runs[r].length; ++i) out[i] = src[i * stride];
+        }
+        for (int64_t i = cols; i < NR; ++i) dst[i] = 0.0f;
+      }
+    }
+  }
+}
+
+template <int NR> PackPanelFn im2col_packer_for_stride(int64_t stride) {
+  return stride == 1 ? pack_im2col_panel<NR, 1> : stride == 2 ? pack_im2col_panel<NR, 2> : pack_im2col_panel<NR, 0>;
+}
+
+PackPanelFn im2col_packer(int nr, int64_t stride) {
+  switch (nr) {
+    case 8: return im2col_packer_for_stride<8>(stride);
+    case 16: return im2col_packer_for_stride<16>(stride);
+    case 32: return im2col_packer_for_stride<32>(stride);
+    default: return nullptr;
+  }
+}
+
+void run_conv_gemm(const RunContext& ctx) {
+  const auto& s = ctx.state_as<ConvGemmState>();
+  const SgemmPlan& plan = s.plan;
+  const float* x = ctx.inputs[0].as<const float>();
+  const float* residual = s.has_residual ? ctx.inputs[3].as<const float>() : nullptr;
+  float* y = ctx.outputs[0].as<float>();
+  float* packed_cols = static_cast<float*>(ctx.scratch);
+  float* padded = packed_cols + s.packed_floats;
+  const int64_t in_image = s.channels * s.ah.input * s.aw.input;
+  const int64_t out_image = plan.m() * plan.n();
+  const PackPanelFn pack_panel = im2col_packer(plan.kernel().nr, s.aw.stride);
+
+  gemm::SgemmEpilogue ep;
+  ep.row_shift = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
+  ep.ld_residual = plan.n();
+  ep.relu = s.relu;
+  // With one row of macro tiles, every tile has B panels of its own: it packs them itself,
+  // just before using them (still in its core's cache, and no barrier between).
+  const bool fused = plan.m_blocks() == 1;
+  const int team = plan.small() ? 1 : ctx.threads;
+#pragma omp parallel num_threads(team) if (team > 1)
+  for (int64_t image = 0; image < s.batch; ++image) {
+    const float* x_image = x + image * in_image;
+    if (s.padded_copy) {
+#pragma omp for schedule(static)
+      for (int64_t c = 0; c < s.channels; ++c) copy_padded_channel(s, x_image, c, padded);
+    }
+    const float* source = s.padded_copy ? padded : x_image;
+    auto pack = [&](int64_t q) {
+      if (s.pointwise) {
+        plan.pack_b_panel({source, plan.n(), 1}, q, packed_cols);
+      } else {
+        pack_panel(s, source, q, packed_cols);
+      }
+    };
+    if (!fused) {
+#pragma omp for schedule(static)
+      for (int64_t q = 0; q < plan.b_panels(); ++q) pack(q);
+    }
+    gemm::SgemmEpilogue image_ep = ep;
+    image_ep.residual = residual ? residual + image * out_image : nullptr;
+    // The barrier at the end of this loop also keeps the next image's packing from
+    // overwriting panels still in use.
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t t = 0; t < plan.tiles(); ++t) {
+      if (fused) {
+        const auto [first, end] = plan.tile_b_panels(t);
+        for (int64_t q = first; q < end; ++q) pack(q);
+      }
+      plan.compute_tile(t, s.packed_w.data(), packed_cols, y + image * out_image, plan.n(), image_ep);
+    }
+  }
+}
+
+// Kernels per ISA; the 1x1 variant outranks im2col where both apply.
+constexpr int kIm2colPriority = 10;
+constexpr int kPointwisePriority = 20;
+
+#define OMNI_CONV_GEMM_KERNELS(suffix, isa)                                                                  \
+  OMNI_REGISTER_KERNEL(conv_1x1_##suffix, {.op = "Conv",                                                     \
+                                           .name = "conv_f32_1x1_gemm_" #suffix,                             \
+                                           .priority = kPointwisePriority,                                   \
+                                           .prepare = prepare_conv_gemm<isa>,                                \
+                                           .run = run_conv_gemm,                                             \
+                                           .supports = supports_pointwise<isa>});                            \
+  OMNI_REGISTER_KERNEL(conv_im2col_##suffix, {.op = "Conv",                                                  \
+                                              .name = "conv_f32_im2col_gemm_" #suffix,                       \
+                                              .priority = kIm2colPriority,                                   \
+                                              .prepare = prepare_conv_gemm<isa>,                             \
+                                              .run = run_conv_gemm,                                          \
+                                              .supports = supports_im2col<isa>});                            \
+  OMNI_REGISTER_KERNEL(fused_conv_1x1_##suffix, {.op = "FusedConv",                                          \
+                                                 .name = "fused_conv_f32_1x1_gemm_" #suffix,                 \
+                                                 .priority = kPointwisePriority,                             \
+                                                 .prepare = prepare_conv_gemm<isa>,                          \
+                                                 .run = run_conv_gemm,                                       \
+                                                 .supports = supports_pointwise<isa>});                      \
+  OMNI_REGISTER_KERNEL(fused_conv_im2col_##suffix, {.op = "FusedConv",                                       \
+                                                    .name = "fused_conv_f32_im2col_gemm_" #suffix,           \
+                                                    .priority = kIm2colPriority,                             \
+                                                    .prepare = prepare_conv_gemm<isa>,                       \
+                                                    .run = run_conv_gemm,                                    \
+                                                    .supports = supports_im2col<isa>})
+
+#if defined(__x86_64__)
+OMNI_CONV_GEMM_KERNELS(avx2, Isa::kAvx2);
+OMNI_CONV_GEMM_KERNELS(avx512, Isa::kAvx512);
+#endif
+#if defined(__aarch64__)
+OMNI_CONV_GEMM_KERNELS(neon, Isa::kNeon);
+#endif
+
+}  // namespace
+}  // namespace omni::kernels

@@ -1,0 +1,231 @@
+#include "sgemm.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+#include "sgemm_microkernels.h"
+
+namespace omni::kernels::gemm {
+
+namespace {
+
+constexpr const SgemmMicroKernelInfo* kMicroKernels[] = {
+#if defined(__x86_64__)
+    &sgemm_6x16_avx2,
+    &sgemm_8x32_avx512,
+    &sgemm_12x32_avx512,
+#endif
+#if defined(__aarch64__)
+    &sgemm_8x8_neon,
+#endif
+    nullptr,  // keeps the array non-empty on other architectures
+};
+
+size_t round_to_cache_line(size_t floats) { return (floats + 15) / 16 * 16; }
+
+}  // namespace
+
+std::span<const SgemmMicroKernelInfo* const> all_sgemm_microkernels() {
+  return {kMicroKernels, std::size(kMicroKernels) - 1};
+}
+
+const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa) {
+  switch (isa) {
+#if defined(__x86_64__)
+    case Isa::kAvx2: return &sgemm_6x16_avx2;
+    case Isa::kAvx512: return &sgemm_12x32_avx512;
+#endif
+#if defined(__aarch64__)
+    case Isa::kNeon: return &sgemm_8x8_neon;
+#endif
+    default: return nullptr;
+  }
+}
+
+const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
+  const SgemmMicroKernelInfo* best = nullptr;
+  double best_cost = 0.0;
+  for (const SgemmMicroKernelInfo* uk : all_sgemm_microkernels()) {
+    if (uk->isa != isa) continue;
+    const double cost = static_cast<double>(ceil_div(std::max<int64_t>(m, 1), uk->mr) * uk->mr) * uk->row_cost;
+    if (!best || cost < best_cost) best = uk, best_cost = cost;
+  }
+  return best;
+}
+
+SgemmPlan::SgemmPlan(const SgemmMicroKernelInfo* kernel, int64_t m, int64_t n, int64_t k)
+    : kernel_(kernel), m_(m), n_(n), k_(k) {
+  // Start from the micro-kernel's macro tile (no larger than C), then halve it, N first
+  // (a column of tiles over all of M keeps its B panels to itself), until there are enough
+  // tasks for a few threads to balance (or the tiles are single panels).
+  constexpr int64_t kMinTasks = 8;
+  const int64_t mr = kernel->mr, nr = kernel->nr;
+  auto round_up = [](int64_t x, int64_t to) { return std::max(to, ceil_div(x, to) * to); };
+  mc_ = std::min<int64_t>(kernel->mc, round_up(m, mr));
+  nc_ = std::min<int64_t>(kernel->nc, round_up(n, nr));
+  while (tiles() < kMinTasks) {
+    const bool can_split_n = nc_ > nr, can_split_m = mc_ > mr;
+    if (can_split_n) {
+      nc_ = round_up(nc_ / 2, nr);
+    } else if (can_split_m) {
+      mc_ = round_up(mc_ / 2, mr);
+    } else {
+      break;
+    }
+  }
+}
+
+size_t SgemmPlan::packed_a_floats() const {
+  return round_to_cache_line(static_cast<size_t>(a_panels() * kernel_->mr * k_));
+}
+size_t SgemmPlan::packed_b_floats() const {
+  return round_to_cache_line(static_cast<size_t>(b_panels() * kernel_->nr * k_));
+}
+
+void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
+  const int64_t mr = kernel_->mr;
+  const int64_t row0 = p * mr;
+  const int64_t rows = std::min(mr, m_ - row0);
+  for (int64_t kb = 0; kb < k_blocks(); ++kb) {
+    const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
+    float* out = packed_a + a_block_offset(p, kb);
+    if (rows < mr) std::fill(out, out + mr * kc, 0.0f);
+    for (int64_t r = 0; r < rows; ++r) {
+      const float* src = a.data + (row0 + r) * a.row_stride + k0 * a.col_stride;
+      for (int64_t kk = 0; kk < kc; ++kk) out[kk * mr + r] = src[kk * a.col_stride];
+    }
+  }
+}
+
+namespace {
+
+// Rows of a B panel from a row-major B: NR is a compile-time constant so each row is a few
+// vector moves instead of a memmove call.
+template <int NR>
+void pack_b_rows(const float* src, int64_t row_stride, int64_t k, float* dst) {
+  for (int64_t kk = 0; kk < k; ++kk, src += row_stride, dst += NR) {
+    for (int i = 0; i < NR; ++i) dst[i] = src[i];
+  }
+}
+
+}  // namespace
+
+void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
+  const int64_t nr = kernel_->nr;
+  const int64_t col0 = q * nr;
+  const int64_t cols = std::min(nr, n_ - col0);
+  for (int64_t kb = 0; kb < k_blocks(); ++kb) {
+    const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
+    float* out = packed_b + b_block_offset(q, kb);
+    if (b.col_stride == 1) {  // rows of B are contiguous: copy the panel's part of each
+      const float* src = b.data + k0 * b.row_stride + col0;
+      if (cols == nr && nr == 8) {
+        pack_b_rows<8>(src, b.row_stride, kc, out);
+      } else if (cols == nr && nr == 16) {
+        pack_b_rows<16>(src, b.row_stride, kc, out);
+      } else if (cols == nr && nr == 32) {
+        pack_b_rows<32>(src, b.row_stride, kc, out);
+      } else {
+        for (int64_t kk = 0; kk < kc; ++kk) {
+          std::copy(src + kk * b.row_stride, src + kk * b.row_stride + cols, out + kk * nr);
+          std::fill(out + kk * nr + cols, out + (kk + 1) * nr, 0.0f);
+        }
+      }
+      continue;
+    }
+    // B transposed (columns contiguous): read each column along k.
+    if (cols < nr) std::fill(out, out + nr * kc, 0.0f);
+    for (int64_t col = 0; col < cols; ++col) {
+      const float* src = b.data + (col0 + col) * b.col_stride + k0 * b.row_stride;
+      for (int64_t kk = 0; kk < kc; ++kk) out[kk * nr + col] = src[kk * b.row_stride];
+    }
+  }
+}
+
+void SgemmPlan::pack_a(MatrixView a, float* packed_a) const {
+  for (int64_t p = 0; p < a_panels(); ++p) pack_a_panel(a, p, packed_a);
+}
+void SgemmPlan::pack_b(MatrixView b, float* packed_b) const {
+  for (int64_t q = 0; q < b_panels(); ++q) pack_b_panel(b, q, packed_b);
+}
+
+void SgemmPlan::compute_tile(int64_t t, const float* packed_a, const float* packed_b, float* c, int64_t ldc,
+                             const SgemmEpilogue& ep) const {
+  const SgemmMicroKernelInfo& uk = *kernel_;
+  const int64_t mr = uk.mr, nr = uk.nr;
+  const int64_t tiles_n = ceil_div(n_, nc_);
+  const int64_t m0 = t / tiles_n * mc_, m1 = std::min<int64_t>(m_, m0 + mc_);
+  const int64_t n0 = t % tiles_n * nc_, n1 = std::min<int64_t>(n_, n0 + nc_);
+  for (int64_t kb = 0; kb < k_blocks(); ++kb) {
+    const size_t kc = static_cast<size_t>(block_k(kb));
+    SgemmTileArgs args;
+    args.accumulate = kb > 0;
+    args.finish = kb + 1 == k_blocks();
+    args.relu = ep.relu;
+    args.residual_scale = ep.residual_scale;
+    args.ld_residual = static_cast<size_t>(ep.ld_residual);
+    for (int64_t j = n0; j < n1; j += nr) {
+      const float* b_block = packed_b + b_block_offset(j / nr, kb);
+      const int64_t cols = std::min(nr, n_ - j);
+      for (int64_t i = m0; i < m1; i += mr) {
+        const float* a_block = packed_a + a_block_offset(i / mr, kb);
+        const int64_t rows = std::min(mr, m_ - i);
+        float* c_tile = c + i * ldc + j;
+        if (args.finish) {
+          args.row_scale = ep.row_scale ? ep.row_scale + i : nullptr;
+          args.row_shift = ep.row_shift ? ep.row_shift + i : nullptr;
+          args.col_shift = ep.col_shift ? ep.col_shift + j : nullptr;
+          args.residual = ep.residual ? ep.residual + i * ep.ld_residual + j : nullptr;
+        }
+        uk.run(kc, a_block, b_block, c_tile, static_cast<size_t>(ldc), static_cast<size_t>(rows),
+               static_cast<size_t>(cols), args);
+      }
+    }
+  }
+}
+
+void sgemm(const SgemmPlan& plan, MatrixView a, const float* a_packed, MatrixView b, const float* b_packed, float* c,
+           int64_t ldc, const SgemmEpilogue& epilogue, float* scratch, int threads) {
+  float* a_buffer = a_packed ? nullptr : scratch;
+  float* b_buffer = b_packed ? nullptr : scratch + (a_packed ? 0 : plan.packed_a_floats());
+  const float* pa = a_packed ? a_packed : a_buffer;
+  const float* pb = b_packed ? b_packed : b_buffer;
+  const int team = plan.small() ? 1 : threads;
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+    if (a_buffer) {
+#pragma omp for schedule(static)
+      for (int64_t p = 0; p < plan.a_panels(); ++p) plan.pack_a_panel(a, p, a_buffer);
+    }
+    if (b_buffer) {
+#pragma omp for schedule(static)
+      for (int64_t q = 0; q < plan.b_panels(); ++q) plan.pack_b_panel(b, q, b_buffer);
+    }
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t t = 0; t < plan.tiles(); ++t) plan.compute_tile(t, pa, pb, c, ldc, epilogue);
+  }
+}
+
+AlignedFloats::AlignedFloats(size_t count) : size_(count) {
+  const size_t bytes = std::max<size_t>(64, (count * sizeof(float) + 63) / 64 * 64);
+  data_ = static_cast<float*>(std::aligned_alloc(64, bytes));
+  if (!data_) throw std::bad_alloc();
+  std::memset(data_, 0, bytes);
+}
+
+AlignedFloats& AlignedFloats::operator=(AlignedFloats&& other) noexcept {
+  if (this != &other) {
+    std::free(data_);
+    data_ = other.data_;
+    size_ = other.size_;
+    other.data_ = nullptr;
+    other.size_ = 0;
+  }
+  return *this;
+}
+
+AlignedFloats::~AlignedFloats() { std::free(data_); }
+
+}  // namespace omni::kernels::gemm

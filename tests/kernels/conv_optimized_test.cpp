@@ -1,0 +1,184 @@
+// The packed-GEMM Conv and FusedConv kernels (1x1 and im2col) against the reference kernels
+// on every ISA of this CPU: ResNet18's layer kinds at small sizes, odd channel counts and
+// spatial tails, stride / pad / dilation variants, 1-D convs, batches, bias, residual and
+// ReLU, plus randomized shapes; and the cases that must stay with the reference. Tolerance
+// and determinism checks: optimized_test_util.h.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "optimized_test_util.h"
+
+namespace omni::testing {
+namespace {
+
+struct ConvCase {
+  int64_t n = 1, c = 3, h = 9, w = 9, m = 8, kh = 3, kw = 3;
+  int64_t stride_h = 1, stride_w = 1, dil_h = 1, dil_w = 1;
+  int64_t pad_top = 1, pad_left = 1, pad_bottom = 1, pad_right = 1;
+  bool bias = true, residual = false, relu = false, one_d = false;
+  std::string auto_pad;  // empty: explicit pads
+};
+
+int64_t out_dim(int64_t in, int64_t kernel, int64_t stride, int64_t dil, int64_t pad) {
+  return (in + pad - ((kernel - 1) * dil + 1)) / stride + 1;
+}
+
+NodeCase make_case(const ConvCase& p, uint32_t seed) {
+  const bool fused = p.residual || p.relu;
+  NodeCase c{.op = fused ? "FusedConv" : "Conv"};
+  const int64_t h = p.one_d ? 1 : p.h, kh = p.one_d ? 1 : p.kh;
+  const size_t x_size = static_cast<size_t>(p.n * p.c * h * p.w);
+  const size_t w_size = static_cast<size_t>(p.m * p.c * kh * p.kw);
+  if (p.one_d) {
+    c.input(Tensor::f32({p.n, p.c, p.w}, random_floats(x_size, seed)));
+    c.constant(Tensor::f32({p.m, p.c, p.kw}, random_floats(w_size, seed + 1)));
+    c.attr("strides", std::vector<int64_t>{p.stride_w}).attr("dilations", std::vector<int64_t>{p.dil_w});
+    c.attr("pads", std::vector<int64_t>{p.pad_left, p.pad_right});
+  } else {
+    c.input(Tensor::f32({p.n, p.c, p.h, p.w}, random_floats(x_size, seed)));
+    c.constant(Tensor::f32({p.m, p.c, p.kh, p.kw}, random_floats(w_size, seed + 1)));
+    c.attr("strides", std::vector<int64_t>{p.stride_h, p.stride_w});
+    c.attr("dilations", std::vector<int64_t>{p.dil_h, p.dil_w});
+    if (p.auto_pad.empty()) {
+      c.attr("pads", std::vector<int64_t>{p.pad_top, p.pad_left, p.pad_bottom, p.pad_right});
+    } else {
+      c.attr("auto_pad", p.auto_pad);
+    }
+  }
+  if (p.bias) {
+    c.constant(Tensor::f32({p.m}, random_floats(static_cast<size_t>(p.m), seed + 2)));
+  } else if (p.residual) {
+    c.no_input();
+  }
+  if (p.residual) {
+    Shape y = {p.n, p.m};
+    if (!p.one_d) y.push_back(out_dim(p.h, p.kh, p.stride_h, p.dil_h, p.pad_top + p.pad_bottom));
+    y.push_back(out_dim(p.w, p.kw, p.stride_w, p.dil_w, p.pad_left + p.pad_right));
+    c.input(Tensor::f32(y, random_floats(static_cast<size_t>(graph::numel(y)), seed + 3)));
+  }
+  if (fused) c.attr("activation", std::string(p.relu ? "Relu" : ""));
+  return c;
+}
+
+bool is_1x1(const ConvCase& p) {
+  const bool unpadded = p.pad_top == 0 && p.pad_left == 0 && p.pad_bottom == 0 && p.pad_right == 0;
+  return p.kh == 1 && p.kw == 1 && p.stride_h == 1 && p.stride_w == 1 && unpadded;
+}
+
+void expect_case(const ConvCase& p, uint32_t seed) {
+  SCOPED_TRACE("N" + std::to_string(p.n) + " C" + std::to_string(p.c) + " " + std::to_string(p.h) + "x" +
+               std::to_string(p.w) + " M" + std::to_string(p.m) + " k" + std::to_string(p.kh) + "x" +
+               std::to_string(p.kw) + " s" + std::to_string(p.stride_h) + "," + std::to_string(p.stride_w) + " d" +
+               std::to_string(p.dil_h) + "," + std::to_string(p.dil_w) + (p.bias ? " bias" : "") +
+               (p.residual ? " residual" : "") + (p.relu ? " relu" : "") + (p.one_d ? " 1-D" : ""));
+  const int64_t k = p.c * (p.one_d ? 1 : p.kh) * p.kw;
+  expect_matches_reference(make_case(p, seed), k, is_1x1(p) && !p.one_d ? "1x1" : "im2col");
+}
+
+TEST(ConvOptimized, ResNetLayerKinds) {
+  // The stem 7x7/2 pad 3, 3x3/1, 3x3/2, 1x1/1 and 1x1/2 (downsample), at small sizes.
+  expect_case({.c = 3, .h = 32, .w = 32, .m = 16, .kh = 7, .kw = 7, .stride_h = 2, .stride_w = 2, .pad_top = 3,
+               .pad_left = 3, .pad_bottom = 3, .pad_right = 3, .relu = true},
+              1);
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 16, .relu = true}, 2);
+  expect_case({.c = 64, .h = 6, .w = 6, .m = 16, .residual = true}, 7);  // K = 576: several K blocks
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 16, .residual = true, .relu = true}, 3);
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .stride_h = 2, .stride_w = 2, .relu = true}, 4);
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
+               .pad_left = 0, .pad_bottom = 0, .pad_right = 0},
+              5);
+  expect_case({.c = 32, .h = 7, .w = 7, .m = 24, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
+               .pad_right = 0, .residual = true, .relu = true},
+              6);
+}
+
+TEST(ConvOptimized, OddChannelsAndSpatialTails) {
+  uint32_t seed = 100;
+  for (int64_t m : {1, 7, 13, 17, 33})
+    for (int64_t c : {1, 3, 13}) expect_case({.c = c, .h = 5, .w = 11, .m = m}, seed++);
+  for (int64_t hw : {1, 2, 3, 17}) expect_case({.c = 4, .h = hw, .w = hw, .m = 5}, seed++);
+  expect_case({.c = 5, .h = 1, .w = 1, .m = 65, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
+               .pad_right = 0, .bias = false},
+              seed++);
+}
+
+TEST(ConvOptimized, StridePadDilationVariants) {
+  uint32_t seed = 200;
+  expect_case({.c = 3, .h = 13, .w = 10, .m = 9, .stride_h = 2, .stride_w = 3}, seed++);
+  expect_case({.c = 3, .h = 13, .w = 10, .m = 9, .dil_h = 2, .dil_w = 3}, seed++);
+  expect_case({.c = 3, .h = 12, .w = 12, .m = 9, .pad_top = 0, .pad_left = 2, .pad_bottom = 3, .pad_right = 1},
+              seed++);
+  expect_case({.c = 2, .h = 6, .w = 6, .m = 4, .kh = 5, .kw = 5, .pad_top = 4, .pad_left = 4, .pad_bottom = 4,
+               .pad_right = 4},
+              seed++);  // windows wholly in the padding
+  expect_case({.c = 3, .h = 9, .w = 8, .m = 6, .kh = 2, .kw = 3, .stride_h = 2, .auto_pad = "SAME_UPPER"}, seed++);
+  expect_case({.c = 3, .h = 9, .w = 8, .m = 6, .kh = 2, .kw = 4, .auto_pad = "SAME_LOWER"}, seed++);
+  expect_case({.c = 3, .h = 9, .w = 8, .m = 6, .auto_pad = "VALID"}, seed++);
+  expect_case({.n = 3, .c = 5, .h = 6, .w = 7, .m = 11, .residual = true, .relu = true}, seed++);
+  expect_case({.n = 2, .c = 8, .h = 5, .w = 5, .m = 8, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0,
+               .pad_bottom = 0, .pad_right = 0, .residual = true},
+              seed++);
+}
+
+TEST(ConvOptimized, OneDimensional) {
+  expect_case({.c = 4, .w = 19, .m = 7, .kh = 1, .kw = 3, .one_d = true}, 300);
+  expect_case({.n = 2, .c = 3, .w = 16, .m = 5, .kh = 1, .kw = 5, .stride_w = 2, .dil_w = 2, .pad_left = 2,
+               .pad_right = 0, .relu = true, .one_d = true},
+              301);
+}
+
+TEST(ConvOptimized, RandomizedShapes) {
+  std::mt19937 rng(42);
+  auto pick = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
+  for (int i = 0; i < 40; ++i) {
+    ConvCase p;
+    p.n = pick(1, 2);
+    p.c = pick(1, 20);
+    p.m = pick(1, 40);
+    p.kh = pick(1, 4);
+    p.kw = pick(1, 4);
+    p.stride_h = pick(1, 3);
+    p.stride_w = pick(1, 3);
+    p.dil_h = pick(1, 2);
+    p.dil_w = pick(1, 2);
+    p.pad_top = pick(0, 2);
+    p.pad_left = pick(0, 2);
+    p.pad_bottom = pick(0, 2);
+    p.pad_right = pick(0, 2);
+    p.h = pick((p.kh - 1) * p.dil_h + 1, 20);
+    p.w = pick((p.kw - 1) * p.dil_w + 1, 20);
+    p.bias = pick(0, 1);
+    p.residual = pick(0, 1);
+    p.relu = pick(0, 1);
+    expect_case(p, 1000 + static_cast<uint32_t>(i) * 10);
+  }
+}
+
+TEST(ConvOptimized, UnsupportedCasesStayWithTheReference) {
+  for (Isa isa : optimized_isas()) {
+    ScopedIsaCap cap(isa);
+    // Grouped and depthwise convs.
+    NodeCase grouped{.op = "Conv"};
+    grouped.input(Tensor::f32({1, 4, 5, 5}, random_floats(100, 1)))
+        .constant(Tensor::f32({4, 2, 3, 3}, random_floats(72, 2)))
+        .attr("group", int64_t{2});
+    EXPECT_EQ(chosen_kernel(grouped), "ref");
+    // Runtime weights.
+    NodeCase runtime_w{.op = "Conv"};
+    runtime_w.input(Tensor::f32({1, 2, 5, 5}, random_floats(50, 1))).input(Tensor::f32({3, 2, 3, 3}, random_floats(54, 2)));
+    EXPECT_EQ(chosen_kernel(runtime_w), "ref");
+    // 3-D convs.
+    NodeCase conv3d{.op = "Conv"};
+    conv3d.input(Tensor::f32({1, 2, 4, 4, 4}, random_floats(128, 1)))
+        .constant(Tensor::f32({3, 2, 2, 2, 2}, random_floats(48, 2)));
+    EXPECT_EQ(chosen_kernel(conv3d), "ref");
+  }
+  ScopedIsaCap reference(Isa::kReference);
+  NodeCase plain{.op = "Conv"};
+  plain.input(Tensor::f32({1, 2, 5, 5}, random_floats(50, 1))).constant(Tensor::f32({3, 2, 3, 3}, random_floats(54, 2)));
+  EXPECT_EQ(chosen_kernel(plain), "ref");
+}
+
+}  // namespace
+}  // namespace omni::testing

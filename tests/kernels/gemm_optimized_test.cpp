@@ -1,0 +1,84 @@
+// The packed Gemm kernel against the reference Gemm on every ISA of this CPU: odd sizes and
+// tails of M, N, K, both transposes, alpha / beta, every shape of C, constant or runtime
+// operands. Tolerance and determinism checks: optimized_test_util.h.
+#include <gtest/gtest.h>
+
+#include "optimized_test_util.h"
+
+namespace omni::testing {
+namespace {
+
+struct GemmCase {
+  int64_t m = 3, n = 5, k = 7;
+  bool trans_a = false, trans_b = false;
+  float alpha = 1.0f, beta = 1.0f;
+  Shape c;  // C's shape; `no_c` for none
+  bool no_c = true;
+  bool constant_a = false, constant_b = true;
+};
+
+void expect_case(const GemmCase& p, uint32_t seed) {
+  SCOPED_TRACE("M" + std::to_string(p.m) + " N" + std::to_string(p.n) + " K" + std::to_string(p.k) +
+               (p.trans_a ? " A^T" : "") + (p.trans_b ? " B^T" : "") + " alpha " + std::to_string(p.alpha) +
+               " beta " + std::to_string(p.beta) + (p.no_c ? " no C" : " C " + graph::to_string(p.c)));
+  NodeCase c{.op = "Gemm"};
+  const Shape a = p.trans_a ? Shape{p.k, p.m} : Shape{p.m, p.k};
+  const Shape b = p.trans_b ? Shape{p.n, p.k} : Shape{p.k, p.n};
+  Tensor ta = Tensor::f32(a, random_floats(static_cast<size_t>(p.m * p.k), seed));
+  Tensor tb = Tensor::f32(b, random_floats(static_cast<size_t>(p.k * p.n), seed + 1));
+  p.constant_a ? c.constant(ta) : c.input(ta);
+  p.constant_b ? c.constant(tb) : c.input(tb);
+  if (!p.no_c) c.input(Tensor::f32(p.c, random_floats(static_cast<size_t>(graph::numel(p.c)), seed + 2)));
+  c.attr("transA", int64_t{p.trans_a}).attr("transB", int64_t{p.trans_b});
+  c.attr("alpha", p.alpha).attr("beta", p.beta);
+  expect_matches_reference(c, p.k, "gemm_f32_packed");
+}
+
+TEST(GemmOptimized, OddSizesAndTails) {
+  uint32_t seed = 1;
+  for (int64_t m : {1, 3, 13, 33})
+    for (int64_t n : {1, 7, 17, 65})
+      for (int64_t k : {1, 13, 31}) expect_case({.m = m, .n = n, .k = k}, seed++ * 3);
+}
+
+TEST(GemmOptimized, LinearLayers) {
+  // PyTorch's Linear: transB = 1, C = bias [N]; K over more than one K block.
+  uint32_t seed = 100;
+  for (int64_t m : {1, 7, 65})
+    expect_case({.m = m, .n = 70, .k = 300, .trans_b = true, .c = {70}, .no_c = false}, seed++ * 3);
+  expect_case({.m = 130, .n = 300, .k = 33, .trans_b = true, .c = {300}, .no_c = false}, seed++ * 3);
+}
+
+TEST(GemmOptimized, TransposesAlphaBetaAndCShapes) {
+  uint32_t seed = 200;
+  const int64_t m = 13, n = 17;
+  const std::vector<Shape> c_shapes = {{}, {1}, {n}, {1, n}, {m, 1}, {m, n}, {1, 1}};
+  for (bool ta : {false, true})
+    for (bool tb : {false, true})
+      for (const Shape& cs : c_shapes) {
+        expect_case({.m = m, .n = n, .k = 33, .trans_a = ta, .trans_b = tb, .alpha = 0.5f, .beta = -2.0f, .c = cs,
+                     .no_c = false},
+                    seed++ * 3);
+        expect_case({.m = m, .n = n, .k = 9, .trans_a = ta, .trans_b = tb, .c = cs, .no_c = false}, seed++ * 3);
+      }
+  expect_case({.m = 1, .n = 1, .k = 5, .c = {1}, .no_c = false}, seed++ * 3);
+  expect_case({.m = 5, .n = 1, .k = 5, .beta = 3.0f, .c = {5, 1}, .no_c = false}, seed++ * 3);
+}
+
+TEST(GemmOptimized, ConstantAndRuntimeOperands) {
+  uint32_t seed = 300;
+  for (bool ca : {false, true})
+    for (bool cb : {false, true}) {
+      expect_case({.m = 20, .n = 40, .k = 24, .c = {40}, .no_c = false, .constant_a = ca, .constant_b = cb}, seed++ * 3);
+    }
+}
+
+TEST(GemmOptimized, FallsBackWithoutSimd) {
+  ScopedIsaCap reference(Isa::kReference);
+  NodeCase c{.op = "Gemm"};
+  c.input(Tensor::f32({2, 3}, random_floats(6, 1))).constant(Tensor::f32({3, 4}, random_floats(12, 2)));
+  EXPECT_EQ(chosen_kernel(c), "ref");
+}
+
+}  // namespace
+}  // namespace omni::testing

@@ -6,7 +6,7 @@ if(NOT benchmark_FOUND)
   return()
 endif()
 
-set(OMNI_BENCH_SOURCES kernels_bench.cpp fma_peak.cpp)
+set(OMNI_BENCH_SOURCES kernels_bench.cpp fma_peak.cpp conv_winograd_bench.cpp nn_kernels_bench.cpp)
 # The FMA peak loops, like the micro-kernels, get their ISA's flags only.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   list(APPEND OMNI_BENCH_SOURCES fma_peak_avx2.cpp fma_peak_avx512.cpp)
@@ -25,6 +25,6 @@ set_target_properties(omni_kernels_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${C
 if(OMNI_BUILD_TESTS)
   add_test(NAME bench.kernels_smoke
            COMMAND omni_kernels_bench --benchmark_min_time=0.01
-                   "--benchmark_filter=FmaPeak|Sgemm/.*/square_256/|Conv/layer4_3x3_512/")
+                   "--benchmark_filter=FmaPeak|Sgemm/.*/square_256/|Conv/layer4_3x3_512/|ConvWinograd/resnet18_14x14x256/|NN/MaxPool/resnet18|NN/Attention/policy_cross")
   set_tests_properties(bench.kernels_smoke PROPERTIES LABELS bench TIMEOUT 300)
 endif()

@@ -12,7 +12,7 @@ target_link_libraries(omni_kernels_headers INTERFACE omni_graph_headers)
 file(GLOB OMNI_KERNEL_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/reference/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/gemm/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/gemm/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/simd/*.cpp)
 
 # Micro-kernels: the ISA is chosen at run time (cpu_features.h), so only these files get the
 # ISA flags and the rest of the library runs on any CPU of the architecture.

@@ -31,13 +31,44 @@ if(TARGET omni_onnx)
   endforeach()
 endif()
 
+# The robot app's parts (apps/robot), each test against the real components or faithful fakes.
+# Faithful fakes of the robot's devices (tests/robot/fakes) are one library the tests share.
+if(TARGET omni_robot_core)
+  file(GLOB fake_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/fakes/*.cpp)
+  list(FILTER fake_sources EXCLUDE REGEX "_main\\.cpp$")
+  set(robot_test_libraries omni_robot_core)
+  if(fake_sources)
+    # The fakes parse JSON with nlohmann-json, a different parser from the drivers' own.
+    find_package(nlohmann_json 3 REQUIRED)
+    add_library(omni_robot_fakes STATIC ${fake_sources})
+    target_include_directories(omni_robot_fakes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robot)
+    target_link_libraries(omni_robot_fakes PUBLIC omni_robot_core PRIVATE nlohmann_json::nlohmann_json)
+    list(APPEND robot_test_libraries omni_robot_fakes)
+    # Serves the fakes for a hand-run omni-robot (apps/robot/configs/realman_inspire_fake.yaml).
+    add_executable(omni-fake-devices robot/fakes/fake_devices_main.cpp)
+    target_link_libraries(omni-fake-devices PRIVATE omni_robot_fakes)
+    set_target_properties(omni-fake-devices PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  endif()
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/*_test.cpp)
+  foreach(source ${sources})
+    omni_add_test(${source} ${robot_test_libraries})
+    # Tests convert the tiny golden policy with the build's tools (tests/robot/tiny_policy.h).
+    get_filename_component(name ${source} NAME_WE)
+    target_compile_definitions(${name} PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               OMNI_TOOLS_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+    add_dependencies(${name} omni-convert omni-demo-model)
+  endforeach()
+endif()
+
 # The loader tests hand-craft files with the generated schema.
 target_link_libraries(model_file_test PRIVATE omni_model_schema ZLIB::ZLIB)
 # The tests that count heap allocations replace the allocation functions.
 add_library(omni_allocation_counter OBJECT support/allocation_counter.cpp)
 target_include_directories(omni_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-foreach(test zero_allocation_test dabn_session_test)
-  target_link_libraries(${test} PRIVATE omni_allocation_counter)
+foreach(test zero_allocation_test dabn_session_test allocation_optimized_test loop_allocation_test)
+  if(TARGET ${test})
+    target_link_libraries(${test} PRIVATE omni_allocation_counter)
+  endif()
 endforeach()
 
 # The planner is internal to the runtime; its test reaches into runtime/src.
@@ -49,6 +80,12 @@ if(TARGET omni-run)
   add_test(NAME cli.omni_run
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
   set_tests_properties(cli.omni_run PROPERTIES LABELS cli)
+endif()
+if(TARGET omni-robot AND TARGET omni-convert)
+  add_test(NAME cli.omni_robot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_robot_cli_test.sh $<TARGET_FILE:omni-robot>
+                   $<TARGET_FILE:omni-convert> ${PROJECT_SOURCE_DIR}/tests/golden/omniadapt_tiny)
+  set_tests_properties(cli.omni_robot PROPERTIES LABELS cli)
 endif()
 
 # PyTorch -> ONNX -> omni-convert -> omni-run against PyTorch's outputs (Debian's python3-torch).

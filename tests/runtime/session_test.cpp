@@ -88,7 +88,9 @@ TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
   const std::string path = ::testing::TempDir() + "/chain.omni";
   graph::infer_shapes(g);
   graph::write_model_file(g, path);
-  Session s = Session::load(path);
+  SessionOptions reference;
+  reference.kernels = KernelChoice::kReference;
+  Session s = Session::load(path, reference);
   EXPECT_EQ(std::get<std::string>(s.metadata().at("producer")), "session_test");
   ASSERT_EQ(s.steps().size(), 2u);
   EXPECT_EQ(s.steps()[0].kernel, "ref");

@@ -1,0 +1,233 @@
+// Winograd F(4x4, 3x3) transforms (Lavin & Gray 2016): a 4 x 4 output tile of a 3x3
+// stride-1 convolution from a 6 x 6 input tile d as
+//   Y = A^T [ (G g G^T) (.) (B^T d B) ] A
+// with the usual points 0, +-1, +-2 and infinity:
+//   B^T = [4  0 -5  0 1 0]   G = [ 1/4     0     0]   A^T = [1 1  1 1  1 0]
+//         [0 -4 -4  1 1 0]       [-1/6  -1/6  -1/6]         [0 1 -1 2 -2 0]
+//         [0  4 -4 -1 1 0]       [-1/6   1/6  -1/6]         [0 1  1 4  4 0]
+//         [0 -2 -1  2 1 0]       [1/24  1/12   1/6]         [0 1 -1 8 -8 1]
+//         [0  2 -1 -2 1 0]       [1/24 -1/12   1/6]
+//         [0  4  0 -5 0 1]       [   0     0     1]
+// Transform point p = 6 r + q is row r (height), column q (width) of the 6 x 6 product.
+//
+// The input and output transforms work on segments of up to L consecutive tiles of one tile
+// row, one tile per vector lane (GCC vector extensions, so one template serves every ISA:
+// kernels/x86/winograd_f43_*.cpp and kernels/arm/winograd_f43_neon.cpp instantiate it under
+// their own -m flags, with their masked loads and stores). Tiles l of a segment start 4 l
+// columns apart, so the windows' columns are the input row split by column mod 4 (shuffles),
+// and the outputs' columns interleave back into contiguous rows: no scalar gathers or
+// scatters. The weight transform runs once at load, in double.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <utility>
+
+#include "omni/kernels/cpu_features.h"
+
+namespace omni::kernels::gemm {
+
+// One segment of n <= L consecutive tiles of one tile row, for one channel: the 6 x 6 windows
+// start at (y0, x0 + 4 l) of the plane (in_h x in_w, rows and columns outside it read as the
+// zero padding). The transformed tiles go to v + p * point_stride + l (the first n lanes).
+struct WinogradInputSegment {
+  const float* plane = nullptr;
+  int64_t in_h = 0, in_w = 0, y0 = 0, x0 = 0;
+  int n = 0;
+  float* v = nullptr;
+  size_t point_stride = 0;
+};
+
+// One segment of n tiles for one filter: point p of tile l at m[p * point_stride + l] (lanes
+// past n are read and ignored). Writes Y = A^T M A + bias (+ residual) (ReLU), the first
+// `rows` rows and `cols` columns of the 4 x 4n outputs, at y (row stride out_w); residual has
+// y's layout.
+struct WinogradOutputSegment {
+  const float* m = nullptr;
+  size_t point_stride = 0;
+  int n = 0;
+  float bias = 0.0f;
+  float* y = nullptr;
+  const float* residual = nullptr;
+  int64_t out_w = 0;
+  int rows = 0, cols = 0;
+  bool relu = false;
+};
+
+// The vector transforms of one ISA (L = lanes tiles at a time).
+struct WinogradF43Transforms {
+  Isa isa = Isa::kReference;
+  int lanes = 0;
+  void (*input)(const WinogradInputSegment&) = nullptr;
+  void (*output)(const WinogradOutputSegment&) = nullptr;
+};
+
+#if defined(__x86_64__)
+extern const WinogradF43Transforms winograd_f43_avx2;
+extern const WinogradF43Transforms winograd_f43_avx512;
+#endif
+#if defined(__aarch64__)
+extern const WinogradF43Transforms winograd_f43_neon;
+#endif
+
+// G g G^T of one 3x3 filter g (row-major) into u[36] (point p = 6 r + q).
+inline void winograd_f43_weight_transform(const float* g, float* u) {
+  constexpr double kG[6][3] = {{1.0 / 4, 0, 0},
+                               {-1.0 / 6, -1.0 / 6, -1.0 / 6},
+                               {-1.0 / 6, 1.0 / 6, -1.0 / 6},
+                               {1.0 / 24, 1.0 / 12, 1.0 / 6},
+                               {1.0 / 24, -1.0 / 12, 1.0 / 6},
+                               {0, 0, 1}};
+  double gg[6][3];  // G g
+  for (int r = 0; r < 6; ++r)
+    for (int j = 0; j < 3; ++j) gg[r][j] = kG[r][0] * g[j] + kG[r][1] * g[3 + j] + kG[r][2] * g[6 + j];
+  for (int r = 0; r < 6; ++r)
+    for (int q = 0; q < 6; ++q) {
+      u[6 * r + q] = static_cast<float>(gg[r][0] * kG[q][0] + gg[r][1] * kG[q][1] + gg[r][2] * kG[q][2]);
+    }
+}
+
+// Internal linkage: each ISA file gets its own copy, compiled with its own flags. The ISA
+// provides O: kLanes, load_range(p, lo, hi) (lanes [lo, hi) from p[lane], the others zero,
+// touching no other memory) and store_first(p, v, n) (lanes [0, n)).
+namespace {
+namespace winograd_detail {
+
+#define OMNI_WINO_INLINE __attribute__((always_inline)) inline
+
+template <int L> struct Lanes {
+  typedef float Vec __attribute__((vector_size(L * sizeof(float))));
+  typedef int Mask __attribute__((vector_size(L * sizeof(int))));
+  static Vec load(const float* p) {
+    Vec v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static void store(float* p, Vec v) { std::memcpy(p, &v, sizeof v); }
+  template <class F, int... I> static constexpr Mask mask(F f, std::integer_sequence<int, I...>) {
+    return Mask{f(I)...};
+  }
+  template <class F> static constexpr Mask mask(F f) { return mask(f, std::make_integer_sequence<int, L>{}); }
+  // Lanes of the concatenation (a, b): even ones, odd ones; a and b interleaved (first and
+  // second half); shifted down by one with b[extra] last.
+  static OMNI_WINO_INLINE Vec evens(Vec a, Vec b) { return __builtin_shuffle(a, b, mask([](int i) { return 2 * i; })); }
+  static OMNI_WINO_INLINE Vec odds(Vec a, Vec b) {
+    return __builtin_shuffle(a, b, mask([](int i) { return 2 * i + 1; }));
+  }
+  static OMNI_WINO_INLINE Vec zip_lo(Vec a, Vec b) {
+    return __builtin_shuffle(a, b, mask([](int i) { return i / 2 + (i % 2) * L; }));
+  }
+  static OMNI_WINO_INLINE Vec zip_hi(Vec a, Vec b) {
+    return __builtin_shuffle(a, b, mask([](int i) { return L / 2 + i / 2 + (i % 2) * L; }));
+  }
+  template <int kExtra> static OMNI_WINO_INLINE Vec shift_in(Vec a, Vec b) {
+    return __builtin_shuffle(a, b, mask([](int i) { return i < L - 1 ? i + 1 : L + kExtra; }));
+  }
+};
+
+// One 1-D B^T d over six vectors, in place.
+template <class Vec> OMNI_WINO_INLINE void input_1d(Vec* d) {
+  const Vec a = d[4] - 4.0f * d[2], b = d[3] - 4.0f * d[1];
+  const Vec c = d[4] - d[2], e = 2.0f * (d[3] - d[1]);
+  const Vec r0 = 4.0f * d[0] - 5.0f * d[2] + d[4];
+  const Vec r5 = 4.0f * d[1] - 5.0f * d[3] + d[5];
+  d[0] = r0, d[1] = a + b, d[2] = a - b, d[3] = c + e, d[4] = c - e, d[5] = r5;
+}
+
+// One 1-D A^T m: six vectors in, four out.
+template <class Vec> OMNI_WINO_INLINE void output_1d(const Vec* m, Vec* y) {
+  const Vec s12 = m[1] + m[2], d12 = m[1] - m[2], s34 = m[3] + m[4], d34 = m[3] - m[4];
+  y[0] = m[0] + s12 + s34;
+  y[1] = d12 + 2.0f * d34;
+  y[2] = s12 + 4.0f * s34;
+  y[3] = d12 + 8.0f * d34 + m[5];
+}
+
+inline int clamp_lanes(int64_t x, int lanes) {
+  return static_cast<int>(std::min<int64_t>(std::max<int64_t>(x, 0), lanes));
+}
+
+// Row a of the windows: the 4n + 2 inputs from x0 as five vectors (masked loads do the
+// padding), split by column mod 4 (two rounds of even / odd), plus columns 4 and 5 of each
+// window (columns 0 and 1 shifted by one tile).
+template <class O, class V = Lanes<O::kLanes>>
+OMNI_WINO_INLINE void load_window_row(const WinogradInputSegment& s, int64_t y, typename V::Vec* col) {
+  constexpr int L = O::kLanes;
+  using Vec = typename V::Vec;
+  if (y < 0 || y >= s.in_h) {
+    for (int b = 0; b < 6; ++b) col[b] = Vec{};
+    return;
+  }
+  const float* row = s.plane + y * s.in_w + s.x0;
+  const int64_t first = std::max<int64_t>(0, -s.x0), end = std::min<int64_t>(s.in_w - s.x0, 4 * s.n + 2);
+  Vec v[5];
+  for (int k = 0; k < 5; ++k) {
+    const int lo = clamp_lanes(first - k * L, L), hi = clamp_lanes(end - k * L, L);
+    v[k] = lo < hi ? O::load_range(row + k * L, lo, hi) : Vec{};
+  }
+  const Vec e01 = V::evens(v[0], v[1]), o01 = V::odds(v[0], v[1]);
+  const Vec e23 = V::evens(v[2], v[3]), o23 = V::odds(v[2], v[3]);
+  col[0] = V::evens(e01, e23), col[2] = V::odds(e01, e23);
+  col[1] = V::evens(o01, o23), col[3] = V::odds(o01, o23);
+  col[4] = V::template shift_in<0>(col[0], v[4]);
+  col[5] = V::template shift_in<1>(col[1], v[4]);
+}
+
+template <class O> void input_segment(const WinogradInputSegment& s) {
+  using V = Lanes<O::kLanes>;
+  // Rows first (d B, as each row is loaded), then columns: 36 vectors live between the two.
+  typename V::Vec h[6][6];
+  for (int a = 0; a < 6; ++a) {
+    load_window_row<O>(s, s.y0 + a, h[a]);
+    input_1d(h[a]);
+  }
+  for (int q = 0; q < 6; ++q) {
+    typename V::Vec col[6];
+    for (int a = 0; a < 6; ++a) col[a] = h[a][q];
+    input_1d(col);
+    for (int r = 0; r < 6; ++r) {
+      float* dst = s.v + (6 * r + q) * s.point_stride;
+      s.n == O::kLanes ? V::store(dst, col[r]) : O::store_first(dst, col[r], s.n);
+    }
+  }
+}
+
+template <class O> void output_segment(const WinogradOutputSegment& s) {
+  constexpr int L = O::kLanes;
+  using V = Lanes<L>;
+  using Vec = typename V::Vec;
+  Vec t[4][6];  // (A^T M)[i][q], a column of M at a time
+  for (int q = 0; q < 6; ++q) {
+    Vec col[6], y[4];
+    for (int r = 0; r < 6; ++r) col[r] = V::load(s.m + (6 * r + q) * s.point_stride);
+    output_1d(col, y);
+    for (int i = 0; i < 4; ++i) t[i][q] = y[i];
+  }
+  const Vec zero{};
+  for (int i = 0; i < s.rows; ++i) {
+    Vec y[4];
+    output_1d(t[i], y);
+    // Tile l's column j is output column 4 l + j: interleave the four column vectors.
+    const Vec a_lo = V::zip_lo(y[0], y[2]), a_hi = V::zip_hi(y[0], y[2]);
+    const Vec b_lo = V::zip_lo(y[1], y[3]), b_hi = V::zip_hi(y[1], y[3]);
+    const Vec out[4] = {V::zip_lo(a_lo, b_lo), V::zip_hi(a_lo, b_lo), V::zip_lo(a_hi, b_hi), V::zip_hi(a_hi, b_hi)};
+    float* row = s.y + i * s.out_w;
+    const float* res = s.residual ? s.residual + i * s.out_w : nullptr;
+    for (int k = 0; k < 4 && k * L < s.cols; ++k) {
+      const int n = std::min(L, s.cols - k * L);
+      Vec x = out[k] + s.bias;
+      if (res) x += n == L ? V::load(res + k * L) : O::load_range(res + k * L, 0, n);
+      if (s.relu) x = x < zero ? zero : x;  // NaN stays NaN, like std::max(x, 0.0f)
+      n == L ? V::store(row + k * L, x) : O::store_first(row + k * L, x, n);
+    }
+  }
+}
+
+#undef OMNI_WINO_INLINE
+
+}  // namespace winograd_detail
+}  // namespace
+
+}  // namespace omni::kernels::gemm

@@ -1,0 +1,246 @@
+// Vector operations for the SIMD kernels of kernels/simd/ (pooling, attention, norms,
+// elementwise), one small struct per ISA, and the math written once over them. Include only
+// from the per-ISA files (kernels/x86/*_avx2.cpp, *_avx512.cpp, kernels/arm/*_neon.cpp): each
+// struct exists only where its file's -m flags enable the ISA.
+//
+// Every struct V has: Vec, Mask, kLanes; zero(), set1(f), loadu(p), storeu(p, v),
+// load_partial(p, n) / store_partial(p, v, n) (the first n < kLanes lanes, touching nothing
+// beyond them; missing lanes read 0), load_even(p) = {p[0], p[2], ..., p[2 * (kLanes - 1)]}
+// (reads p[0 .. 2 * kLanes - 2] only), first_lanes(n) (a mask of lanes [0, n)); add, sub,
+// mul, div, max (a > b ? a : b), min (a < b ? a : b), max_nan(acc, v) (the max where a NaN
+// in either makes NaN), fma(a, b, c) = a * b + c (one rounding), floor, less(a, b),
+// greater(a, b), select(m, a, b) = m ? a : b, pow2i(n) = 2^n for integral n in [-127, 127],
+// and the horizontal reduce_add / reduce_max, each one fixed sequence of instructions (so the
+// same inputs give the same bits).
+//
+// Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
+// function compiled with wider ISA flags can be merged into a narrower file by the linker.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
+#endif
+
+namespace omni::kernels::simd {
+namespace {
+
+#if defined(__AVX2__) && defined(__FMA__)
+struct Avx2 {
+  using Vec = __m256;
+  using Mask = __m256;
+  static constexpr int kLanes = 8;
+  static Vec zero() { return _mm256_setzero_ps(); }
+  static Vec set1(float f) { return _mm256_set1_ps(f); }
+  static Vec loadu(const float* p) { return _mm256_loadu_ps(p); }
+  static void storeu(float* p, Vec v) { _mm256_storeu_ps(p, v); }
+  static __m256i lane_mask(size_t n) {
+    return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  }
+  static Vec load_partial(const float* p, size_t n) { return _mm256_maskload_ps(p, lane_mask(n)); }
+  static Mask first_lanes(size_t n) { return _mm256_castsi256_ps(lane_mask(n)); }
+  static void store_partial(float* p, Vec v, size_t n) { _mm256_maskstore_ps(p, lane_mask(n), v); }
+  static Vec load_even(const float* p) {
+    // Lanes 0..6 of the second load (p[8..14]) keep the read inside p[0..14].
+    const Vec lo = _mm256_loadu_ps(p);
+    const Vec hi = _mm256_maskload_ps(p + 8, lane_mask(7));
+    const Vec even = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));  // lo0 lo2 hi0 hi2 | lo4 lo6 hi4 hi6
+    return _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(even), _MM_SHUFFLE(3, 1, 2, 0)));
+  }
+  static Vec add(Vec a, Vec b) { return _mm256_add_ps(a, b); }
+  static Vec sub(Vec a, Vec b) { return _mm256_sub_ps(a, b); }
+  static Vec mul(Vec a, Vec b) { return _mm256_mul_ps(a, b); }
+  static Vec div(Vec a, Vec b) { return _mm256_div_ps(a, b); }
+  static Vec max(Vec a, Vec b) { return _mm256_max_ps(a, b); }
+  static Vec min(Vec a, Vec b) { return _mm256_min_ps(a, b); }
+  static Vec max_nan(Vec acc, Vec v) {
+    // maxps(v, acc) keeps a NaN acc; a NaN v is taken explicitly.
+    return _mm256_blendv_ps(_mm256_max_ps(v, acc), v, _mm256_cmp_ps(v, v, _CMP_UNORD_Q));
+  }
+  static Vec fma(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+  static Vec floor(Vec a) { return _mm256_floor_ps(a); }
+  static Mask less(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
+  static Mask greater(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+  static Vec select(Mask m, Vec a, Vec b) { return _mm256_blendv_ps(b, a, m); }
+  static Vec pow2i(Vec n) {
+    return _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23));
+  }
+  static __m128 halves_add(Vec v) { return _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1)); }
+  static float reduce_add(Vec v) {
+    __m128 s = halves_add(v);
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+  }
+  static float reduce_max(Vec v) {
+    __m128 s = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    s = _mm_max_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_max_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+  }
+};
+#endif
+
+#if defined(__AVX512F__)
+struct Avx512 {
+  using Vec = __m512;
+  using Mask = __mmask16;
+  static constexpr int kLanes = 16;
+  static constexpr __mmask16 kAll = 0xffff;
+  static Vec zero() { return _mm512_setzero_ps(); }
+  static Vec set1(float f) { return _mm512_set1_ps(f); }
+  static Vec loadu(const float* p) { return _mm512_loadu_ps(p); }
+  static void storeu(float* p, Vec v) { _mm512_storeu_ps(p, v); }
+  static __mmask16 lane_mask(size_t n) { return static_cast<__mmask16>((1u << n) - 1); }
+  static Vec load_partial(const float* p, size_t n) { return _mm512_maskz_loadu_ps(lane_mask(n), p); }
+  static Mask first_lanes(size_t n) { return lane_mask(n); }
+  static void store_partial(float* p, Vec v, size_t n) { _mm512_mask_storeu_ps(p, lane_mask(n), v); }
+  static Vec load_even(const float* p) {
+    const Vec lo = _mm512_loadu_ps(p);
+    const Vec hi = _mm512_maskz_loadu_ps(lane_mask(15), p + 16);
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    return _mm512_permutex2var_ps(lo, even, hi);
+  }
+  static Vec add(Vec a, Vec b) { return _mm512_add_ps(a, b); }
+  static Vec sub(Vec a, Vec b) { return _mm512_sub_ps(a, b); }
+  static Vec mul(Vec a, Vec b) { return _mm512_mul_ps(a, b); }
+  static Vec div(Vec a, Vec b) { return _mm512_div_ps(a, b); }
+  static Vec max(Vec a, Vec b) { return _mm512_mask_max_ps(a, kAll, a, b); }
+  static Vec min(Vec a, Vec b) { return _mm512_mask_min_ps(a, kAll, a, b); }
+  static Vec max_nan(Vec acc, Vec v) {
+    return _mm512_mask_mov_ps(max(v, acc), _mm512_cmp_ps_mask(v, v, _CMP_UNORD_Q), v);
+  }
+  static Vec fma(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+  // Masked or zero-masked forms throughout: GCC 12's plain ones start from an undefined
+  // register and warn (-Wmaybe-uninitialized).
+  static Vec floor(Vec a) { return _mm512_mask_roundscale_ps(a, kAll, a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC); }
+  static Mask less(Vec a, Vec b) { return _mm512_cmp_ps_mask(a, b, _CMP_LT_OQ); }
+  static Mask greater(Vec a, Vec b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+  static Vec select(Mask m, Vec a, Vec b) { return _mm512_mask_blend_ps(m, b, a); }
+  static Vec pow2i(Vec n) {
+    const __m512i biased = _mm512_add_epi32(_mm512_maskz_cvtps_epi32(kAll, n), _mm512_set1_epi32(127));
+    return _mm512_castsi512_ps(_mm512_maskz_slli_epi32(kAll, biased, 23));
+  }
+  template <int kHalf>
+  static __m256 half(Vec v) {
+    return _mm512_maskz_extractf32x8_ps(0xff, v, kHalf);
+  }
+  static float reduce_add(Vec v) { return Avx2::reduce_add(_mm256_add_ps(half<0>(v), half<1>(v))); }
+  static float reduce_max(Vec v) { return Avx2::reduce_max(_mm256_max_ps(half<0>(v), half<1>(v))); }
+};
+#endif
+
+#if defined(__aarch64__)
+struct Neon {
+  using Vec = float32x4_t;
+  using Mask = uint32x4_t;
+  static constexpr int kLanes = 4;
+  static Vec zero() { return vdupq_n_f32(0.0f); }
+  static Vec set1(float f) { return vdupq_n_f32(f); }
+  static Vec loadu(const float* p) { return vld1q_f32(p); }
+  static void storeu(float* p, Vec v) { vst1q_f32(p, v); }
+  // No lane masks on NEON: partial vectors go through a stack copy (tails only).
+  static Vec load_partial(const float* p, size_t n) {
+    float lanes[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    for (size_t i = 0; i < n; ++i) lanes[i] = p[i];
+    return vld1q_f32(lanes);
+  }
+  static void store_partial(float* p, Vec v, size_t n) {
+    float lanes[4];
+    vst1q_f32(lanes, v);
+    for (size_t i = 0; i < n; ++i) p[i] = lanes[i];
+  }
+  static Mask first_lanes(size_t n) {
+    const uint32_t lanes[4] = {0, 1, 2, 3};
+    return vcltq_u32(vld1q_u32(lanes), vdupq_n_u32(static_cast<uint32_t>(n)));
+  }
+  static Vec load_even(const float* p) {
+    // p[0..3] and p[3..6]: lanes 0, 2 of the first and 1, 3 of the second (p[7] unread).
+    return vuzp1q_f32(vld1q_f32(p), vextq_f32(vld1q_f32(p + 3), vld1q_f32(p + 3), 1));
+  }
+  static Vec add(Vec a, Vec b) { return vaddq_f32(a, b); }
+  static Vec sub(Vec a, Vec b) { return vsubq_f32(a, b); }
+  static Vec mul(Vec a, Vec b) { return vmulq_f32(a, b); }
+  static Vec div(Vec a, Vec b) { return vdivq_f32(a, b); }
+  static Vec max(Vec a, Vec b) { return vbslq_f32(vcgtq_f32(a, b), a, b); }
+  static Vec min(Vec a, Vec b) { return vbslq_f32(vcltq_f32(a, b), a, b); }
+  static Vec max_nan(Vec acc, Vec v) { return vmaxq_f32(acc, v); }  // FMAX propagates NaN
+  static Vec fma(Vec a, Vec b, Vec c) { return vfmaq_f32(c, a, b); }
+  static Vec floor(Vec a) { return vrndmq_f32(a); }
+  static Mask less(Vec a, Vec b) { return vcltq_f32(a, b); }
+  static Mask greater(Vec a, Vec b) { return vcgtq_f32(a, b); }
+  static Vec select(Mask m, Vec a, Vec b) { return vbslq_f32(m, a, b); }
+  static Vec pow2i(Vec n) {
+    return vreinterpretq_f32_s32(vshlq_n_s32(vaddq_s32(vcvtq_s32_f32(n), vdupq_n_s32(127)), 23));
+  }
+  static float reduce_add(Vec v) {
+    const float32x2_t s = vadd_f32(vget_low_f32(v), vget_high_f32(v));
+    return vget_lane_f32(s, 0) + vget_lane_f32(s, 1);
+  }
+  static float reduce_max(Vec v) {
+    const float32x2_t s = vpmax_f32(vget_low_f32(v), vget_high_f32(v));
+    return vget_lane_f32(vpmax_f32(s, s), 0);
+  }
+};
+#endif
+
+// exp(x), Cephes' single-precision polynomial: x = n ln2 + r (Cody-Waite, |r| <= ln2 / 2),
+// exp(r) by a degree-7 polynomial, times 2^n applied in two halves (so results between
+// FLT_MIN and FLT_MAX, and the gradual underflow below, are all reached). Relative error
+// below 3e-7 (2.5 ulp) wherever the result is at least FLT_MIN (x >= -87.33; the tests
+// measure it against std::exp); below that the result is denormal or 0, off by at most
+// 2^-149 absolute. x > 88.73 gives +inf, x < -104 gives 0, NaN gives NaN.
+template <class V>
+inline typename V::Vec exp(typename V::Vec x) {
+  using Vec = typename V::Vec;
+  const Vec hi = V::set1(88.7228394f), lo = V::set1(-104.0f);
+  const Vec clamped = V::min(hi, V::max(lo, x));  // a NaN x stays NaN (the second operand)
+  const Vec n = V::floor(V::fma(clamped, V::set1(1.44269504088896341f), V::set1(0.5f)));
+  Vec r = V::fma(n, V::set1(-0.693359375f), clamped);
+  r = V::fma(n, V::set1(2.12194440e-4f), r);
+  Vec p = V::set1(1.9875691500e-4f);
+  p = V::fma(p, r, V::set1(1.3981999507e-3f));
+  p = V::fma(p, r, V::set1(8.3334519073e-3f));
+  p = V::fma(p, r, V::set1(4.1665795894e-2f));
+  p = V::fma(p, r, V::set1(1.6666665459e-1f));
+  p = V::fma(p, r, V::set1(5.0000001201e-1f));
+  p = V::fma(p, V::mul(r, r), V::add(r, V::set1(1.0f)));
+  // n in [-150, 128]: 2^(n/2) * 2^(n - n/2), each factor a normal float.
+  const Vec half = V::floor(V::mul(n, V::set1(0.5f)));
+  Vec y = V::mul(V::mul(p, V::pow2i(half)), V::pow2i(V::sub(n, half)));
+  y = V::select(V::greater(x, hi), V::set1(std::numeric_limits<float>::infinity()), y);
+  return V::select(V::less(x, lo), V::zero(), y);
+}
+
+// Sum of f(a[i]) over [0, n) in a fixed order: four vector accumulators over whole blocks,
+// the tail in a partial vector (its missing lanes masked to 0 after f), combined
+// (0 + 1) + (2 + 3), then reduce_add. f maps a Vec to a Vec.
+template <class V, class F>
+inline float sum(const float* a, int64_t n, F&& f) {
+  using Vec = typename V::Vec;
+  constexpr int L = V::kLanes;
+  Vec acc[4] = {V::zero(), V::zero(), V::zero(), V::zero()};
+  int64_t i = 0;
+  for (; i + 4 * L <= n; i += 4 * L) {
+    for (int k = 0; k < 4; ++k) acc[k] = V::add(acc[k], f(V::loadu(a + i + k * L)));
+  }
+  for (; i + L <= n; i += L) acc[0] = V::add(acc[0], f(V::loadu(a + i)));
+  if (i < n) {
+    const size_t part = static_cast<size_t>(n - i);
+    acc[1] = V::add(acc[1], V::select(V::first_lanes(part), f(V::load_partial(a + i, part)), V::zero()));
+  }
+  return V::reduce_add(V::add(V::add(acc[0], acc[1]), V::add(acc[2], acc[3])));
+}
+
+template <class V>
+inline float sum(const float* a, int64_t n) {
+  return sum<V>(a, n, [](typename V::Vec v) { return v; });
+}
+
+}  // namespace
+}  // namespace omni::kernels::simd

@@ -1,3 +1,7 @@
+# Whole-model peer comparison (bench/peers/compare.sh): its OpenCV DNN peer needs no Google
+# Benchmark, so it comes first.
+add_subdirectory(peers)
+
 # Google Benchmark suites (Debian's libbenchmark-dev). Where it is missing (e.g. the aarch64
 # cross build without the arm64 package) the benchmarks are skipped, not the build.
 find_package(benchmark QUIET)

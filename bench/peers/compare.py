@@ -1,0 +1,304 @@
+#!/usr/bin/python3
+"""The peer comparison's driver (compare.sh installs and builds, then runs this).
+
+For every model x thread count it runs `rounds` rounds; each round runs every peer once (R timed
+runs after one warm-up, in a fresh process), the peer order rotated from round to round so that
+slow drifts of a shared machine hit every peer alike. A peer's number is the median over its
+rounds of the per-round medians. Before timing, each model is run once by every peer on the same
+.npy inputs and the outputs are compared with ONNX Runtime's (max abs difference).
+"""
+
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PEERS = ("ours", "ort", "torch", "opencv")
+PEER_TITLES = {"ours": "ours", "ort": "ONNX Runtime", "torch": "PyTorch", "opencv": "OpenCV DNN"}
+
+
+class Unsupported(Exception):
+    pass
+
+
+def short_reason(message):
+    """OpenCV's importer error, reduced to the op it rejects."""
+    op = re.search(r'of type "([^"]+)"', message)
+    return f"OpenCV 4.6 rejects op {op.group(1)}" if op else message.splitlines()[0][:200]
+
+
+def run(cmd, timeout):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def result_line(out):
+    for line in reversed(out.splitlines()):
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):])
+    return None
+
+
+class Bench:
+    def __init__(self, args):
+        self.a = args
+        self.time_cmd = shutil.which("time") and os.path.exists("/usr/bin/time")
+
+    def manifest(self, model):
+        with open(os.path.join(self.a.models_dir, model + ".json")) as f:
+            return json.load(f)
+
+    def input_flags(self, model):
+        m = self.manifest(model)
+        return [f"{k}={os.path.join(self.a.models_dir, v)}" for k, v in m["inputs"].items()]
+
+    def command(self, peer, model, threads, runs, output_dir):
+        md = self.a.models_dir
+        flags = []
+        for spec in self.input_flags(model):
+            flags += ["--input", spec]
+        out = ["--output-dir", output_dir] if output_dir else []
+        if peer == "ours":
+            cmd = [self.a.omni_run, os.path.join(md, model + ".omni"), *flags, "--runs", str(runs),
+                   "--threads", str(threads), *out]
+            # Our process's peak RSS (mmapped weights that were touched included), for the memory table.
+            return ["/usr/bin/time", "-f", "MAXRSS_KB %M", *cmd] if self.time_cmd else cmd
+        if peer == "ort":
+            return ["node", os.path.join(HERE, "ort_bench.js"), os.path.join(md, model + ".onnx"), *flags,
+                    "--threads", str(threads), "--runs", str(runs), "--ort-dir", self.a.ort_dir, *out]
+        if peer == "torch":
+            return ["/usr/bin/python3", os.path.join(HERE, "torch_bench.py"), md, model, "--threads", str(threads),
+                    "--runs", str(runs), *out]
+        if peer == "opencv":
+            name = self.manifest(model)["outputs"][0]
+            return [self.a.opencv_bench, os.path.join(md, model + ".onnx"), *flags, "--threads", str(threads),
+                    "--runs", str(runs), "--output-name", name, *out]
+        raise ValueError(peer)
+
+    def measure(self, peer, model, threads, runs, output_dir=""):
+        """{'median_ms', 'memory_bytes', ...} or raises Unsupported."""
+        if peer == "opencv" and not self.a.opencv_bench:
+            raise Unsupported("opencv_dnn_bench not built (OpenCV dnn not found)")
+        rc, out, err = run(self.command(peer, model, threads, runs, output_dir), self.a.timeout)
+        if peer == "opencv" and rc == 3:
+            raise Unsupported(short_reason(out[out.find("UNSUPPORTED"):]))
+        if rc != 0:
+            raise RuntimeError(f"{peer} failed on {model} (exit {rc}):\n{out[-2000:]}\n{err[-2000:]}")
+        if peer == "ours":
+            lat = re.search(r"latency over \d+ runs: median ([0-9.]+) ms, min ([0-9.]+) ms", out)
+            arena = re.search(r"arena: (\d+) bytes", out)
+            rss = re.search(r"MAXRSS_KB (\d+)", err)
+            if not lat or not arena:
+                raise RuntimeError(f"cannot parse omni-run's output:\n{out}")
+            return {"median_ms": float(lat.group(1)), "min_ms": float(lat.group(2)), "arena_bytes": int(arena.group(1)),
+                    "peak_rss_bytes": int(rss.group(1)) * 1024 if rss else None}
+        r = result_line(out)
+        if r is None:
+            raise RuntimeError(f"{peer}: no RESULT line:\n{out[-2000:]}")
+        return r
+
+    # --- numerical check --------------------------------------------------------------------
+    def check(self, model, peers):
+        name = self.manifest(model)["outputs"][0]
+        rows = {}
+        with tempfile.TemporaryDirectory() as tmp:
+            outputs = {}
+            for peer in peers:
+                d = os.path.join(tmp, peer)
+                try:
+                    self.measure(peer, model, 1, 1, output_dir=d)
+                except Unsupported as e:
+                    rows[peer] = {"status": str(e)}
+                    continue
+                outputs[peer] = np.load(os.path.join(d, name + ".npy"))
+            if "ort" not in outputs:
+                return {"output": name, "reference": None, "peers": rows}
+            ref = outputs["ort"]
+            for peer, o in outputs.items():
+                if peer == "ort":
+                    continue
+                if o.shape != ref.shape:
+                    rows[peer] = {"status": f"shape {list(o.shape)} != ORT's {list(ref.shape)}"}
+                else:
+                    rows[peer] = {"max_abs_diff": float(np.abs(o.astype(np.float64) - ref).max()),
+                                  "max_abs_ref": float(np.abs(ref).max())}
+        return {"output": name, "reference": "ort", "peers": rows}
+
+    # --- timing -----------------------------------------------------------------------------
+    def time_model(self, model, threads, peers):
+        rounds = {p: [] for p in peers}
+        unsupported = {}
+        for r in range(self.a.rounds):
+            order = peers[r % len(peers):] + peers[:r % len(peers)]
+            for peer in order:
+                if peer in unsupported:
+                    continue
+                runs = min(self.a.runs, self.a.torch_runs) if peer == "torch" and model != "resnet18" else self.a.runs
+                try:
+                    res = self.measure(peer, model, threads, runs)
+                except Unsupported as e:
+                    unsupported[peer] = str(e)
+                    continue
+                rounds[peer].append(res)
+                print(f"  {model} t={threads} round {r + 1}: {peer:6s} {res['median_ms']:10.3f} ms", flush=True)
+        summary = {}
+        for peer in peers:
+            if peer in unsupported:
+                summary[peer] = {"unsupported": unsupported[peer]}
+                continue
+            rs = rounds[peer]
+            s = {"median_ms": statistics.median(x["median_ms"] for x in rs),
+                 "min_ms": min(x["min_ms"] for x in rs),
+                 "round_medians_ms": [x["median_ms"] for x in rs], "runs": rs[0].get("runs", self.a.runs)}
+            for key in ("arena_bytes", "peak_rss_bytes", "rss_increase_bytes", "version"):
+                vals = [x[key] for x in rs if x.get(key) is not None]
+                if vals:
+                    s[key] = vals[0] if key == "version" else max(vals)
+            summary[peer] = s
+        return summary
+
+
+def latency_table(results, peers, key):
+    others = [p for p in peers if p != "ours"]
+    head = ["model", "threads"] + [PEER_TITLES[p] + " ms" for p in peers] + \
+           [f"ours/{PEER_TITLES[p]}" for p in others if "ours" in peers]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in results["timings"]:
+        s = row["peers"]
+        cells = [row["model"], str(row["threads"])] + [f"{s[p][key]:.1f}" if key in s[p] else "N/A" for p in peers]
+        if "ours" in peers:
+            for p in others:
+                ok = key in s[p] and key in s["ours"]
+                cells.append(f"{s['ours'][key] / s[p][key]:.2f}" if ok else "N/A")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def mib(b):
+    return f"{b / 2**20:.1f}" if b is not None else "-"
+
+
+def tables(results, peers):
+    notes = []
+    for row in results["timings"]:
+        for p in peers:
+            if "unsupported" in row["peers"][p]:
+                note = f"{PEER_TITLES[p]} on {row['model']}: N/A, {short_reason(row['peers'][p]['unsupported'])}"
+                if note not in notes:
+                    notes.append(note)
+    timing = latency_table(results, peers, "median_ms") + ("\n\n" + "\n".join("- " + n for n in notes) if notes else "")
+    best = latency_table(results, peers, "min_ms")
+
+    mem = ["| model | threads | ours arena MiB | ours peak RSS MiB | ORT peak RSS increase MiB | arena/ORT |",
+           "|---|---|---|---|---|---|"]
+    for row in results["timings"]:
+        o, t = row["peers"].get("ours", {}), row["peers"].get("ort", {})
+        arena, inc = o.get("arena_bytes"), t.get("rss_increase_bytes")
+        mem.append(f"| {row['model']} | {row['threads']} | {mib(arena)} | {mib(o.get('peak_rss_bytes'))} | {mib(inc)} | "
+                   f"{arena / inc:.3f} |" if arena and inc else
+                   f"| {row['model']} | {row['threads']} | {mib(arena)} | {mib(o.get('peak_rss_bytes'))} | {mib(inc)} | - |")
+
+    chk = ["| model | output | peer | max abs diff vs ORT | max abs ORT output |", "|---|---|---|---|---|"]
+    for model, c in results["checks"].items():
+        for p, r in c["peers"].items():
+            if "max_abs_diff" in r:
+                chk.append(f"| {model} | {c['output']} | {PEER_TITLES[p]} | {r['max_abs_diff']:.3g} | {r['max_abs_ref']:.3g} |")
+            else:
+                chk.append(f"| {model} | {c['output']} | {PEER_TITLES[p]} | {short_reason(r['status'])} | |")
+    return timing, best, "\n".join(mem), "\n".join(chk)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--from-json", default="", help="only re-render the tables of an earlier results.json")
+    ap.add_argument("--models-dir", default="")
+    ap.add_argument("--models", default="resnet18 policy_240x320 policy_480x640")
+    ap.add_argument("--threads", default="1 2")
+    ap.add_argument("--peers", default=" ".join(PEERS))
+    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--torch-runs", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--no-check", action="store_true")
+    ap.add_argument("--omni-run", default="")
+    ap.add_argument("--opencv-bench", default="")
+    ap.add_argument("--ort-dir", default="")
+    ap.add_argument("--out", default="")
+    ap.add_argument("--timeout", type=int, default=1800)
+    args = ap.parse_args(argv)
+    peers = [p for p in args.peers.split() if p in PEERS]
+    bad = [p for p in args.peers.split() if p not in PEERS]
+    if bad:
+        ap.error(f"unknown peers {bad}; known: {' '.join(PEERS)}")
+    if args.from_json:
+        with open(args.from_json) as f:
+            results = json.load(f)
+        print(render(results, results["settings"]["peers"]))
+        return 0
+    if not (args.models_dir and args.omni_run and args.ort_dir and args.out):
+        ap.error("--models-dir, --omni-run, --ort-dir and --out are needed")
+    b = Bench(args)
+    models, threads = args.models.split(), [int(t) for t in args.threads.split()]
+    results = {"machine": {"cpu": cpu_name(), "cores": os.cpu_count(), "loadavg_start": os.getloadavg()[0]},
+               "environment": {k: os.environ[k] for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "OMP_PROC_BIND")
+                               if k in os.environ},
+               "settings": {"runs": args.runs, "torch_runs_policy": args.torch_runs, "rounds": args.rounds,
+                            "threads": threads, "peers": peers},
+               "checks": {}, "timings": []}
+    if not args.no_check:
+        for model in models:
+            print(f"check {model}: every peer's output vs ONNX Runtime's on the same inputs", flush=True)
+            results["checks"][model] = b.check(model, peers)
+            for p, r in results["checks"][model]["peers"].items():
+                print(f"  {p:6s} " + (f"max abs diff {r['max_abs_diff']:.3g} (max |ORT| {r['max_abs_ref']:.3g})"
+                                     if "max_abs_diff" in r else r["status"]), flush=True)
+    for model in models:
+        for t in threads:
+            results["timings"].append({"model": model, "threads": t, "peers": b.time_model(model, t, peers)})
+    results["machine"]["loadavg_end"] = os.getloadavg()[0]
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "results.json"), "w") as f:
+        json.dump(results, f, indent=1)
+    md = render(results, peers)
+    with open(os.path.join(args.out, "table.md"), "w") as f:
+        f.write(md)
+    print("\n" + md)
+    print(f"wrote {args.out}/table.md and {args.out}/results.json")
+    return 0
+
+
+def render(results, peers):
+    timing, best, mem, chk = tables(results, peers)
+    st = results["settings"]
+    env = " ".join(f"{k}={v}" for k, v in results["environment"].items()) or "none"
+    torch_note = f" (PyTorch on the policy: {st['torch_runs_policy']})" if "torch" in peers else ""
+    md = (f"Machine: {results['machine']['cpu']}, {results['machine']['cores']} cores, load average "
+          f"{results['machine']['loadavg_start']:.1f} at start, {results['machine']['loadavg_end']:.1f} at end; "
+          f"OpenMP environment: {env}. Median of {st['rounds']} "
+          f"alternating rounds, each the median of {st['runs']} runs"
+          f"{torch_note}.\n\n"
+          f"### Latency (median ms)\n\n{timing}\n\n### Best run (min ms over all rounds; less sensitive to a busy machine)\n\n"
+          f"{best}\n\n### Memory\n\n{mem}\n\n### Correctness\n\n{chk}\n")
+    return md
+
+
+def cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

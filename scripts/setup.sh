@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   cmake ninja-build g++ pkg-config git
   libeigen3-dev libflatbuffers-dev flatbuffers-compiler zlib1g-dev
-  libopencv-dev libgtest-dev libbenchmark-dev
+  libopencv-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev libhdf5-dev
+  nlohmann-json3-dev
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py
 )

@@ -1,0 +1,312 @@
+#include "loop/control_loop.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace omni::robot {
+
+namespace {
+
+double rate_key(const Params& rates, std::string_view key, double fallback) {
+  const double hz = rates.number(key, fallback);
+  if (!(hz >= 0.1 && hz <= 10000)) rates.fail(key, "must be a rate from 0.1 to 10000 Hz");
+  return hz;
+}
+
+}  // namespace
+
+LoopSettings LoopSettings::from_config(const Params& rates, const Params& smoothing, const Params& safety,
+                                       const Params& loop) {
+  LoopSettings s;
+  s.camera_hz = rate_key(rates, "camera_hz", 30);
+  s.policy_hz = rate_key(rates, "policy_hz", 30);
+  s.command_hz = rate_key(rates, "command_hz", 100);
+  rates.reject_unknown();
+  s.camera_period = period_from_hz(s.camera_hz);
+  s.policy_period = period_from_hz(s.policy_hz);
+  s.command_period = period_from_hz(s.command_hz);
+
+  s.ensemble_k = smoothing.number("ensemble_k", 0.01);
+  if (!(s.ensemble_k >= 0 && s.ensemble_k <= 100)) smoothing.fail("ensemble_k", "must be a number from 0 to 100");
+  smoothing.reject_unknown();
+
+  s.watchdog = WatchdogSettings::from_config(safety.child("watchdog"), s.camera_period, s.policy_period);
+  safety.reject_unknown();
+
+  s.simulated = loop.choice("clock", {"realtime", "simulated"}, "realtime") == "simulated";
+  const std::int64_t priority = loop.integer("realtime_priority", 0);
+  if (priority < 0 || priority > 99) loop.fail("realtime_priority", "must be 0 (off) or a SCHED_FIFO priority 1..99");
+  s.realtime_priority = static_cast<int>(priority);
+  s.lock_memory = loop.flag("lock_memory", s.realtime_priority > 0);
+  const double offset = loop.number("policy_offset_s", 0.005);
+  if (!(offset >= 0) || offset >= 1.0 / s.policy_hz) loop.fail("policy_offset_s", "must be >= 0 and below one policy period");
+  s.policy_offset = static_cast<Nanos>(offset * 1e9 + 0.5);
+  loop.reject_unknown();
+  return s;
+}
+
+ControlLoop::ControlLoop(const LoopSettings& settings, LoopDevices devices, Clock& clock, const Clock& stopwatch,
+                         StateMailbox& robot_state, std::size_t metrics_capacity)
+    : settings_(settings),
+      devices_(std::move(devices)),
+      clock_(clock),
+      stopwatch_(stopwatch),
+      robot_state_(robot_state),
+      last_command_(devices_.robot->dof()),
+      dof_(devices_.robot->dof()),
+      info_(devices_.policy->info()),
+      observations_(4, Observation{std::vector<Frame>(devices_.cameras.size()), std::vector<double>(dof_, 0.0)}),
+      chunks_(8, Chunk{std::vector<float>(static_cast<std::size_t>(info_.chunk_size * info_.action_dim)), 0, 0}),
+      ensembler_(static_cast<std::size_t>(info_.chunk_size), static_cast<std::size_t>(info_.action_dim),
+                 settings.ensemble_k),
+      limiter_(devices_.robot->limits().max_velocity, devices_.robot->limits().max_acceleration, settings.policy_period),
+      safety_(devices_.robot->limits()),
+      watchdog_(settings.watchdog),
+      metrics_(metrics_capacity),
+      stamps_(devices_.cameras.size()),
+      measured_(dof_),
+      target_(dof_),
+      candidate_(dof_),
+      command_(dof_) {
+  check(devices_.pipeline && devices_.policy && devices_.robot, "control loop: missing devices");
+  check(devices_.cameras.size() == info_.camera_names.size(), "control loop: one camera per model view is needed");
+  check(static_cast<std::size_t>(info_.action_dim) == dof_ && static_cast<std::size_t>(info_.state_dim) == dof_,
+        "control loop: the model's state/action size does not match the robot's DOF");
+  check(robot_state_.size() == dof_, "control loop: the robot state mailbox has the wrong size");
+  metrics_.capture_thread.period = settings.camera_period;
+  metrics_.policy_thread.period = settings.policy_period;
+  metrics_.command_thread.period = settings.command_period;
+}
+
+std::int64_t ControlLoop::policy_step_at(Nanos t) const {
+  const Nanos since = t - policy_start();
+  return since < 0 ? -1 : since / settings_.policy_period;
+}
+
+void ControlLoop::start(Nanos t0) {
+  t0_ = t0;
+  devices_.robot->connect();
+  devices_.robot->read(measured_);
+  robot_state_.write(measured_);
+  last_command_.write(measured_);
+  safety_.reset(measured_);
+  limiter_.reset(clock_.now(), measured_);
+  started_ = true;
+}
+
+void ControlLoop::capture_tick(Nanos /*deadline*/) {
+  Observation* slot = observations_.write_slot();
+  if (!slot) {  // the policy stage is behind: it would skip this frame anyway
+    ++observation_queue_full_;
+    return;
+  }
+  const Nanos began = stopwatch_.now();
+  const Nanos now = clock_.now();
+  for (std::size_t i = 0; i < devices_.cameras.size(); ++i) {
+    if (!devices_.cameras[i]->grab(now, slot->frames[i])) {
+      input_ended_.store(true, std::memory_order_release);
+      return;
+    }
+  }
+  robot_state_.read(slot->state);
+  observations_.publish();
+  metrics_.capture.record(stopwatch_.now() - began);
+}
+
+void ControlLoop::policy_tick(Nanos deadline) {
+  ++policy_ticks_;
+  Observation* observation = observations_.read_latest();
+  if (!observation) {
+    ++no_observation_ticks_;
+    return;
+  }
+  const Nanos now = clock_.now();
+  for (std::size_t i = 0; i < stamps_.size(); ++i) stamps_[i] = observation->frames[i].stamp;
+  if (!watchdog_.cameras_fresh(now, stamps_)) {
+    observations_.release();
+    return;
+  }
+  const Nanos camera_stamp = *std::min_element(stamps_.begin(), stamps_.end());
+
+  const Nanos t_mask = stopwatch_.now();
+  devices_.pipeline->process(observation->frames, devices_.policy->images());
+  std::span<float> state = devices_.policy->state();
+  for (std::size_t d = 0; d < dof_; ++d) state[d] = static_cast<float>(observation->state[d]);
+  const Nanos t_infer = stopwatch_.now();
+  devices_.policy->run();
+  const Nanos t_done = stopwatch_.now();
+  metrics_.mask.record(t_infer - t_mask);
+  metrics_.inference.record(t_done - t_infer);
+
+  if (devices_.annotation) offer_annotation(*observation, now);
+  observations_.release();
+
+  // The slow-policy check is on the loop clock (mask + inference): simulated time does not
+  // move while the stage computes, so a simulated run never depends on the host's speed.
+  if (!watchdog_.inference_in_time(clock_.now() - now)) return;
+  const std::span<const float> actions = devices_.policy->actions();
+  if (!SafetyFilter::all_finite(actions)) {
+    ++nonfinite_chunks_;  // never enters the ensemble: the command stage holds when none arrive
+    return;
+  }
+  Chunk* chunk = chunks_.write_slot();
+  if (!chunk) {
+    ++chunk_queue_full_;
+    return;
+  }
+  std::copy(actions.begin(), actions.end(), chunk->actions.begin());
+  chunk->step = policy_step_at(deadline);
+  chunk->camera_stamp = camera_stamp;
+  chunks_.publish();
+}
+
+void ControlLoop::offer_annotation(const Observation& observation, Nanos now) {
+  devices_.annotation->offer([&](AnnotatedTick& tick) {
+    const std::size_t views = observation.frames.size();
+    tick.views.resize(views);
+    tick.masks.resize(views);
+    for (std::size_t i = 0; i < views; ++i) {
+      observation.frames[i].bgr.copyTo(tick.views[i]);  // reuses the slot's buffer once sized
+      devices_.pipeline->mask(i).copyTo(tick.masks[i]);
+    }
+    const std::span<const float> attention = devices_.policy->spatial_attention();
+    tick.attention.assign(attention.begin(), attention.end());
+    tick.attention_height = info_.attention_height;
+    tick.attention_width = info_.attention_width;
+    const std::span<const float> chunk = devices_.policy->actions();
+    tick.chunk.assign(chunk.begin(), chunk.end());
+    tick.command.resize(dof_);
+    last_command_.read(tick.command);
+    tick.stamp = now - t0_;  // time since the start of the run
+    tick.tick = policy_ticks_;
+  });
+}
+
+bool ControlLoop::read_robot(Nanos now) {
+  if (watchdog_.link_down()) {
+    if (!watchdog_.should_reconnect(now)) return false;
+    try {
+      devices_.robot->connect();
+      devices_.robot->read(measured_);
+    } catch (const LinkError&) {
+      return false;
+    }
+    watchdog_.link_restored();
+    robot_state_.write(measured_);
+    return true;
+  }
+  try {
+    devices_.robot->read(measured_);
+  } catch (const LinkError&) {
+    watchdog_.link_lost(now);
+    devices_.robot->hold();
+    return false;
+  }
+  robot_state_.write(measured_);
+  return true;
+}
+
+void ControlLoop::command_tick(Nanos /*deadline*/) {
+  const Nanos now = clock_.now();
+  read_robot(now);
+
+  const Nanos t_smooth = stopwatch_.now();
+  bool new_chunk = false;
+  while (Chunk* chunk = chunks_.read_slot()) {
+    if (ensembler_.add(chunk->step, chunk->actions)) {
+      watchdog_.action_accepted(now);
+      pending_camera_stamp_ = chunk->camera_stamp;
+      new_chunk = true;
+      ++chunks_accepted_;
+    }
+    chunks_.release();
+  }
+
+  const HoldReason reason = watchdog_.hold_reason(now);
+  if (reason != HoldReason::kNone) {
+    if (!holding_ && reason != HoldReason::kLinkLost) devices_.robot->hold();  // link loss held already
+    holding_ = true;
+    return;
+  }
+  bool retarget = new_chunk;
+  if (holding_) {
+    // Leaving a hold: start again from where the robot is now.
+    safety_.reset(measured_);
+    limiter_.reset(now, measured_);
+    holding_ = false;
+    retarget = true;
+  }
+  const std::int64_t step = policy_step_at(now);
+  if (step != last_step_) retarget = true;
+  last_step_ = step;
+  if (retarget && ensembler_.action_at(step, target_)) limiter_.set_target(now, target_);
+  limiter_.command_at(now, candidate_);
+  const SafetyVerdict verdict = safety_.filter(candidate_, command_);
+  if (verdict != SafetyVerdict::kSafe) {
+    watchdog_.safety_hold();
+    limiter_.reset(now, command_);  // restart the trajectory from the held command
+  }
+  const Nanos t_send = stopwatch_.now();
+  metrics_.smoothing.record(t_send - t_smooth);
+  try {
+    devices_.robot->command(command_);
+  } catch (const LinkError&) {
+    watchdog_.link_lost(now);
+    devices_.robot->hold();
+    holding_ = true;
+    return;
+  }
+  metrics_.send.record(stopwatch_.now() - t_send);
+  commands_sent_.fetch_add(1, std::memory_order_relaxed);
+  last_command_.write(command_);
+  if (devices_.actions) devices_.actions->append(to_seconds(now - t0_), command_);
+  if (pending_camera_stamp_ >= 0) {
+    metrics_.camera_to_command.record(clock_.now() - pending_camera_stamp_);
+    pending_camera_stamp_ = -1;
+  }
+}
+
+void ControlLoop::finish() noexcept {
+  if (started_) devices_.robot->hold();
+  if (devices_.actions) {
+    try {
+      devices_.actions->close();
+    } catch (const Error&) {
+      // reported by the caller's own close()
+    }
+  }
+  devices_.robot->close();
+  started_ = false;
+}
+
+MetricCounters ControlLoop::counters() const {
+  const Watchdog::Counters& w = watchdog_.counters();
+  const SafetyFilter::Counters& s = safety_.counters();
+  const auto d = [](std::uint64_t v) { return static_cast<double>(v); };
+  MetricCounters c = {
+      {"policy_ticks", d(policy_ticks_)},
+      {"policy_ticks_without_observation", d(no_observation_ticks_)},
+      {"chunks_accepted", d(chunks_accepted_)},
+      {"commands_sent", d(commands_sent())},
+      {"stale_camera_ticks", d(w.stale_camera_ticks)},
+      {"slow_policy_chunks_dropped", d(w.slow_policy_ticks)},
+      {"nonfinite_chunks_dropped", d(nonfinite_chunks_)},
+      {"observation_queue_full", d(observation_queue_full_)},
+      {"chunk_queue_full", d(chunk_queue_full_)},
+      {"link_losses", d(w.link_losses)},
+      {"reconnects", d(w.reconnects)},
+      {"safety_checked", d(s.checked)},
+      {"safety_nonfinite", d(s.by_verdict[1])},
+      {"safety_out_of_limits", d(s.by_verdict[2])},
+      {"safety_step_too_large", d(s.by_verdict[3])},
+  };
+  for (std::size_t r = 1; r < kHoldReasons; ++r) {
+    std::string name = to_string(static_cast<HoldReason>(r));
+    std::replace(name.begin(), name.end(), ' ', '_');
+    c.emplace_back("hold_ticks_" + name, d(w.hold_ticks[r]));
+    c.emplace_back("holds_" + name, d(w.hold_entries[r]));
+  }
+  return c;
+}
+
+}  // namespace omni::robot

@@ -1,0 +1,160 @@
+// The closed loop's three stages over the devices of a run, independent of who calls them:
+//   capture_tick   one frame per view (model view order) + the robot state at that moment
+//                  -> SPSC -> policy
+//   policy_tick    newest observation: stale check, mask + pack (ImagePipeline), inference,
+//                  finiteness and slow-policy checks -> SPSC -> command; a copy of the tick
+//                  to the annotation worker
+//   command_tick   read the robot, take new chunks into the temporal ensembler, watchdog,
+//                  ensembled target at the current policy step -> motion limiter ->
+//                  interpolated command -> safety filter -> robot, action log
+// The realtime scheduler runs each stage on its own periodic thread; the simulated one calls
+// them in deadline order on one thread (loop/scheduler.h). Decisions use the loop clock
+// only; the stage latencies are measured on a separate stopwatch (the real clock), which
+// never feeds back into the loop, so simulated runs repeat bit for bit.
+//
+//   rates:
+//     camera_hz: 30        # capture stage
+//     policy_hz: 30        # policy stage (one chunk per policy step)
+//     command_hz: 100      # command stage (interpolated between policy steps)
+//   smoothing:
+//     ensemble_k: 0.01     # temporal ensembling weights exp(-k i), i = 0 the oldest prediction
+//   loop:
+//     clock: realtime      # realtime (wall clock, three threads) | simulated (one thread, no sleeping)
+//     realtime_priority: 0 # > 0: SCHED_FIFO at this priority for the loop threads (needs CAP_SYS_NICE)
+//     lock_memory: false   # mlockall before the loop (default: true when realtime_priority > 0)
+//                          #   (a memlock limit, ulimit -l, below the process size: a warning, no lock)
+//     policy_offset_s: 0.005  # the policy stage runs this long after the capture stage
+//   safety: {watchdog: {...}}  # loop/watchdog.h
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "camera/camera.h"
+#include "core/clock.h"
+#include "core/params.h"
+#include "loop/action_log.h"
+#include "loop/annotation_worker.h"
+#include "loop/metrics.h"
+#include "loop/motion_limiter.h"
+#include "loop/safety.h"
+#include "loop/spsc_queue.h"
+#include "loop/state_mailbox.h"
+#include "loop/temporal_ensembler.h"
+#include "loop/watchdog.h"
+#include "policy/policy.h"
+#include "robot/robot.h"
+#include "vision/image_pipeline.h"
+
+namespace omni::robot {
+
+struct LoopSettings {
+  double camera_hz = 30, policy_hz = 30, command_hz = 100;
+  Nanos camera_period = 0, policy_period = 0, command_period = 0;
+  Nanos policy_offset = 0;
+  bool simulated = false;
+  int realtime_priority = 0;
+  bool lock_memory = false;
+  double ensemble_k = 0.01;
+  WatchdogSettings watchdog;
+
+  // Each section's unknown keys are rejected.
+  static LoopSettings from_config(const Params& rates, const Params& smoothing, const Params& safety,
+                                  const Params& loop);
+};
+
+// What the loop drives; owned by the caller, alive for the loop's lifetime.
+struct LoopDevices {
+  std::vector<Camera*> cameras;  // in the model's view order
+  ImagePipeline* pipeline = nullptr;
+  Policy* policy = nullptr;
+  Robot* robot = nullptr;
+  AnnotationWorker* annotation = nullptr;  // optional
+  ActionLog* actions = nullptr;            // optional
+};
+
+class ControlLoop {
+ public:
+  // robot_state: the mailbox the cameras' read_robot_state reads (the command stage writes
+  // it). metrics_capacity: samples kept per latency series.
+  ControlLoop(const LoopSettings& settings, LoopDevices devices, Clock& clock, const Clock& stopwatch,
+              StateMailbox& robot_state, std::size_t metrics_capacity);
+
+  // Connects the robot, reads where it is (the first safe command) and fixes the schedule:
+  // capture and command deadlines at t0 + n period, policy at t0 + offset + n period.
+  void start(Nanos t0);
+  Nanos capture_start() const { return t0_; }
+  Nanos policy_start() const { return t0_ + settings_.policy_offset; }
+  Nanos command_start() const { return t0_; }
+
+  void capture_tick(Nanos deadline);
+  void policy_tick(Nanos deadline);
+  void command_tick(Nanos deadline);
+
+  // Hold, close the action log and the robot. Never throws.
+  void finish() noexcept;
+
+  // A camera source ended (a file without loop): the run should stop.
+  bool input_ended() const { return input_ended_.load(std::memory_order_acquire); }
+
+  const LoopSettings& settings() const { return settings_; }
+  LoopMetrics& metrics() { return metrics_; }
+  const LoopMetrics& metrics() const { return metrics_; }
+  const Watchdog& watchdog() const { return watchdog_; }
+  const SafetyFilter& safety() const { return safety_; }
+  std::uint64_t commands_sent() const { return commands_sent_.load(std::memory_order_relaxed); }
+  // Every count of the run by name, for metrics.json (read after the loop stopped).
+  MetricCounters counters() const;
+
+ private:
+  struct Observation {
+    std::vector<Frame> frames;
+    std::vector<double> state;
+  };
+  struct Chunk {
+    std::vector<float> actions;
+    std::int64_t step = 0;
+    Nanos camera_stamp = 0;
+  };
+
+  std::int64_t policy_step_at(Nanos t) const;
+  bool read_robot(Nanos now);
+  void offer_annotation(const Observation& observation, Nanos now);
+
+  LoopSettings settings_;
+  LoopDevices devices_;
+  Clock& clock_;
+  const Clock& stopwatch_;
+  StateMailbox& robot_state_;
+  StateMailbox last_command_;
+  std::size_t dof_ = 0;
+  PolicyInfo info_;
+
+  SpscQueue<Observation> observations_;
+  SpscQueue<Chunk> chunks_;
+  TemporalEnsembler ensembler_;
+  MotionLimiter limiter_;
+  SafetyFilter safety_;
+  Watchdog watchdog_;
+  LoopMetrics metrics_;
+
+  Nanos t0_ = 0;
+  std::atomic<bool> input_ended_{false};
+  bool started_ = false;
+
+  // policy thread
+  std::vector<Nanos> stamps_;
+  std::uint64_t policy_ticks_ = 0, no_observation_ticks_ = 0, nonfinite_chunks_ = 0, chunk_queue_full_ = 0;
+  // capture thread
+  std::uint64_t observation_queue_full_ = 0;
+  // command thread
+  std::vector<double> measured_, target_, candidate_, command_;
+  std::int64_t last_step_ = -1;
+  bool holding_ = false;
+  Nanos pending_camera_stamp_ = -1;
+  std::atomic<std::uint64_t> commands_sent_{0};  // read by the progress line from another thread
+  std::uint64_t chunks_accepted_ = 0;
+};
+
+}  // namespace omni::robot

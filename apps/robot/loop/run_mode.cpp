@@ -1,0 +1,207 @@
+// `omni-robot run`: the closed loop on a robot (the simulated one or real drivers). Reads and
+// checks every section first, then loads the model, builds the robot (not yet connected),
+// the image pipeline and the outputs, opens the cameras, and only then connects and runs.
+// On exit (duration, SIGINT/SIGTERM, end of input, or an error): hold, flush, close.
+//
+//   task:
+//     name: pick apple           # free text for the report
+//     keep: [hand, apple]        # masking prompts (vision/image_pipeline.h)
+//   outputs:
+//     dir: runs/latest           # relative to the config file; --output-dir overrides
+//     actions: true              # actions.npy: every command sent (float64 [n, 1 + dof], col 0 = s)
+//     histogram: true            # latency_histogram.png
+//     ...                        # plus the annotator's keys (viz/annotator.h)
+//   record: {...}  replay: {...} # other modes' sections: accepted and ignored here
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "camera/camera.h"
+#include "camera/synthetic_scene.h"
+#include "loop/action_log.h"
+#include "loop/annotation_worker.h"
+#include "loop/control_loop.h"
+#include "loop/scheduler.h"
+#include "modes.h"
+#include "policy/policy.h"
+#include "robot/robot.h"
+#include "viz/annotator.h"
+
+namespace omni::robot {
+
+namespace {
+
+// The cameras in the model's view order; a ConfigError naming cameras[i] for a view the
+// model does not have, a view given twice, or a model view without a camera.
+std::vector<const Params*> cameras_in_model_order(const Params& config, const std::vector<Params>& specs,
+                                                  const std::vector<std::string>& views) {
+  if (specs.empty()) config.fail("cameras", "missing (one camera per model view: " + [&] {
+    std::string s;
+    for (const auto& v : views) s += (s.empty() ? "" : ", ") + v;
+    return s;
+  }() + ")");
+  std::map<std::string, const Params*> by_name;
+  for (const Params& spec : specs) {
+    const std::string name = spec.string("name");
+    if (std::find(views.begin(), views.end(), name) == views.end()) {
+      std::string known;
+      for (const auto& v : views) known += (known.empty() ? "" : ", ") + v;
+      spec.fail("name", "'" + name + "' is not a view of the model (its views: " + known + ")");
+    }
+    if (!by_name.emplace(name, &spec).second) spec.fail("name", "'" + name + "' is given twice");
+  }
+  std::vector<const Params*> ordered;
+  for (const std::string& view : views) {
+    auto it = by_name.find(view);
+    if (it == by_name.end()) config.fail("cameras", "no camera for the model's view '" + view + "'");
+    ordered.push_back(it->second);
+  }
+  return ordered;
+}
+
+void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const SafetyFilter& safety) {
+  std::printf("\nlatency (stage times on the wall clock; camera->command on the loop clock):\n");
+  print_metrics_table(stdout, loop.metrics());
+  std::printf("\n%s", loop.watchdog().report().c_str());
+  std::printf("safety: %s\n", safety.summary().c_str());
+  std::printf("annotation: %llu ticks drawn, %llu dropped (drawing was busy)\n",
+              static_cast<unsigned long long>(worker.taken()), static_cast<unsigned long long>(worker.dropped()));
+}
+
+}  // namespace
+
+int run_closed_loop(const Params& config, const AppOptions& options) {
+  // --- every section, checked before anything starts --------------------------------
+  const std::vector<Params> camera_specs = config.list("cameras");
+  const bool has_scene = config.has("scene");
+  const Params scene_section = config.child("scene");
+  const Params robot_section = config.child("robot");
+  const Params policy_section = config.child("policy");
+  const Params task_section = config.child("task");
+  const Params masking_section = config.child("masking");
+  const Params outputs_section = config.child("outputs");
+  const LoopSettings settings = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
+                                                          config.child("safety"), config.child("loop"));
+  config.child("record");
+  config.child("replay");
+  config.reject_unknown();
+
+  const std::string task_name = task_section.string("name", "");
+  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
+  task_section.reject_unknown();
+  outputs_section.string("dir", "");  // main resolved it into options.output_dir
+  const bool write_actions = outputs_section.flag("actions", true);
+  const bool write_histogram = outputs_section.flag("histogram", true);
+
+  // --- the model, the robot (not connected yet), the pipeline, the outputs ------------
+  Policy policy(policy_section, options.config_dir);
+  const PolicyInfo& info = policy.info();
+
+  RealtimeClock wall_clock;
+  SimulatedClock simulated_clock(0);
+  Clock& clock = settings.simulated ? static_cast<Clock&>(simulated_clock) : wall_clock;
+
+  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{&clock, options.config_dir});
+  robot_section.reject_unknown();
+  if (robot->dof() != static_cast<std::size_t>(info.state_dim) || robot->dof() != static_cast<std::size_t>(info.action_dim)) {
+    robot_section.fail("limbs", "the limbs have " + std::to_string(robot->dof()) + " DOF in all, the model's state_dim is " +
+                                    std::to_string(info.state_dim) + " and action_dim " + std::to_string(info.action_dim));
+  }
+
+  const std::vector<const Params*> ordered_specs = cameras_in_model_order(config, camera_specs, info.camera_names);
+  ImagePipeline pipeline(masking_section, keep, info.camera_names, info.image_height, info.image_width,
+                         options.config_dir);
+
+  std::filesystem::create_directories(options.output_dir);
+  Annotator annotator(outputs_section, options.output_dir, info.camera_names, info.chunk_size, info.action_dim);
+  outputs_section.reject_unknown();
+
+  // --- devices ---------------------------------------------------------------------------
+  StateMailbox robot_state(robot->dof());
+  CameraContext camera_context;
+  camera_context.clock = &clock;
+  camera_context.read_robot_state = [&robot_state](std::span<double> q) { robot_state.read(q); };
+  camera_context.state_dim = robot->dof();
+  camera_context.scene = has_scene ? std::make_shared<SyntheticScene>(scene_section) : nullptr;
+  camera_context.config_dir = options.config_dir;
+  std::vector<std::unique_ptr<Camera>> cameras;
+  LoopDevices devices;
+  for (const Params* spec : ordered_specs) {
+    cameras.push_back(open_camera(*spec, camera_context));
+    devices.cameras.push_back(cameras.back().get());
+  }
+
+  std::optional<ActionLog> actions;
+  if (write_actions) actions.emplace((std::filesystem::path(options.output_dir) / "actions.npy").string(), robot->dof());
+  AnnotationWorker worker(annotator, settings.simulated);
+  devices.pipeline = &pipeline;
+  devices.policy = &policy;
+  devices.robot = robot.get();
+  devices.annotation = &worker;
+  devices.actions = actions ? &*actions : nullptr;
+
+  const Nanos duration = static_cast<Nanos>(options.duration_s * 1e9);
+  const std::size_t capacity =
+      options.duration_s > 0 ? static_cast<std::size_t>(std::min(options.duration_s * settings.command_hz + 64.0, 1e6))
+                             : std::size_t{1} << 16;
+  ControlLoop loop(settings, std::move(devices), clock, wall_clock, robot_state, capacity);
+
+  const std::string task_label = task_name.empty() ? "" : " (" + task_name + ")";
+  if (!options.quiet) {
+    std::printf("omni-robot run: %zu views %dx%d, chunk %d, task %s%s, %s clock, camera %.0f Hz, policy %.0f Hz, command %.0f Hz\n",
+                info.camera_names.size(), info.image_height, info.image_width, info.chunk_size,
+                policy_section.string("task", info.task_names.empty() ? "-" : info.task_names.front()).c_str(),
+                task_label.c_str(), settings.simulated ? "simulated" : "realtime",
+                settings.camera_hz, settings.policy_hz, settings.command_hz);
+    std::fflush(stdout);
+  }
+  RunLimits limits;
+  limits.duration = duration;
+  limits.should_stop = [] { return stop_requested(); };
+  if (!options.quiet) {
+    limits.progress = [&loop](Nanos elapsed) {
+      std::printf("  %5.1f s  commands %llu\n", to_seconds(elapsed), static_cast<unsigned long long>(loop.commands_sent()));
+      std::fflush(stdout);
+    };
+  }
+  try {
+    if (settings.simulated) {
+      run_simulated(loop, simulated_clock, limits);
+    } else {
+      run_realtime(loop, wall_clock, limits);
+    }
+  } catch (...) {
+    loop.finish();  // hold and close before the error reaches main
+    throw;
+  }
+  loop.finish();
+  if (actions) actions->close();  // reports a write error (finish() cannot)
+  worker.finish();
+  const std::vector<std::string> pictures = annotator.finish();
+
+  // --- report ------------------------------------------------------------------------------
+  print_report(loop, worker, loop.safety());
+  MetricCounters counters = loop.counters();
+  counters.emplace_back("annotation_ticks_drawn", static_cast<double>(worker.taken()));
+  counters.emplace_back("annotation_ticks_dropped", static_cast<double>(worker.dropped()));
+  const std::filesystem::path out(options.output_dir);
+  write_metrics_json((out / "metrics.json").string(), loop.metrics(), counters);
+  std::printf("\nmetrics: %s\n", (out / "metrics.json").string().c_str());
+  if (actions) std::printf("actions: %s (%zu commands)\n", actions->path().c_str(), actions->rows());
+  if (write_histogram) {
+    std::vector<std::pair<std::string, std::vector<double>>> series;
+    for (const LatencySeries* s : loop.metrics().stages()) series.emplace_back(s->name(), s->samples_ms());
+    const std::string png = (out / "latency_histogram.png").string();
+    write_latency_histogram(png, series);
+    std::printf("latency histogram: %s\n", png.c_str());
+  }
+  if (!pictures.empty()) std::printf("video: %s\n", pictures.front().c_str());
+  if (pictures.size() > 1) std::printf("snapshots: %zu PNGs in %s\n", pictures.size() - 1, options.output_dir.c_str());
+  return 0;
+}
+
+}  // namespace omni::robot

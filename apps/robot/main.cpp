@@ -1,0 +1,191 @@
+// omni-robot: the OminiAdapt robot app. Parses the command line, loads the YAML config,
+// applies the overrides, installs the stop handlers and runs one mode (modes.h).
+// Exit codes: 0 done, 1 a runtime error (device, model, file), 2 a usage or config error.
+#include <yaml-cpp/yaml.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/config_file.h"
+#include "core/params.h"
+#include "modes.h"
+#include "stop_signal.h"
+
+namespace {
+
+using omni::robot::ConfigError;
+
+constexpr const char* kUsage = R"(usage: omni-robot run|record|replay --config FILE [options]
+
+modes:
+  run      the closed loop: cameras -> masks -> policy -> smoothing -> safety -> robot
+  record   teleoperation / recording without the policy (ACT-layout HDF5 episodes)
+  replay   the policy over recorded episodes: per-joint action error against the recording
+
+options:
+  --config FILE         the YAML config (examples: apps/robot/configs/)
+  --set KEY=VALUE       override one config key (repeatable), e.g. --set rates.policy_hz=15
+  --task NAME           the policy's task (DABN), same as --set policy.task=NAME
+  --dabn freeze|adapt   DABN statistics, same as --set policy.dabn=...
+  --duration S          stop after S seconds (0: until Ctrl-C or the end of the input)
+  --output-dir DIR      metrics, actions, video, recordings (default: the config's
+                        outputs.dir, else runs/latest)
+  --quiet               no progress lines
+  --help                this text; `omni-robot MODE --help` for one mode
+
+Ctrl-C (SIGINT) or SIGTERM stops cleanly: the robot holds, recordings are flushed,
+devices closed.
+)";
+
+constexpr const char* kRunHelp = R"(usage: omni-robot run --config FILE [--set KEY=VALUE]... [--task NAME] [--dabn freeze|adapt]
+                      [--duration S] [--output-dir DIR] [--quiet]
+
+Runs the closed loop on the robot the config's robot section describes (sim_arm/sim_hand
+for the simulated robot). Three periodic threads (loop.clock: realtime) or one simulated
+clock (loop.clock: simulated: same input, same actions, bit for bit). At exit it prints the
+latency table (per stage p50/p99/max, deadline misses, jitter) and writes metrics.json,
+actions.npy, latency_histogram.png and the annotated video into the output dir.
+)";
+
+constexpr const char* kRecordHelp = R"(usage: omni-robot record --config FILE [--set KEY=VALUE]... [--duration S] [--output-dir DIR] [--quiet]
+
+Records ACT-layout HDF5 episodes (/observations/images/<cam>, /observations/qpos, /action)
+from the cameras and the robot without running the policy; the config's record section
+says how (see apps/robot/configs/).
+)";
+
+constexpr const char* kReplayHelp = R"(usage: omni-robot replay --config FILE [--set KEY=VALUE]... [--task NAME] [--dabn freeze|adapt] [--output-dir DIR] [--quiet]
+
+Runs the policy over recorded episodes (the config's replay section) and reports the
+per-joint action error against the recorded actions (a table and JSON).
+)";
+
+struct UsageError {
+  std::string message;
+};
+
+struct CommandLine {
+  std::string mode;
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string output_dir;
+  double duration_s = 0;
+  bool quiet = false;
+  bool help = false;
+};
+
+const char* mode_help(const std::string& mode) {
+  if (mode == "run") return kRunHelp;
+  if (mode == "record") return kRecordHelp;
+  if (mode == "replay") return kReplayHelp;
+  return kUsage;
+}
+
+CommandLine parse_command_line(int argc, char** argv) {
+  CommandLine cl;
+  std::vector<std::string_view> args(argv + 1, argv + argc);
+  std::size_t i = 0;
+  if (!args.empty() && (args[0] == "run" || args[0] == "record" || args[0] == "replay")) cl.mode = args[i++];
+  const auto value = [&](std::string_view flag) -> std::string {
+    if (i + 1 >= args.size()) throw UsageError{std::string(flag) + " needs a value"};
+    return std::string(args[++i]);
+  };
+  for (; i < args.size(); ++i) {
+    const std::string_view a = args[i];
+    if (a == "--help" || a == "-h") {
+      cl.help = true;
+    } else if (a == "--config") {
+      cl.config = value(a);
+    } else if (a == "--set") {
+      cl.overrides.push_back(value(a));
+    } else if (a == "--task") {
+      cl.overrides.push_back("policy.task=" + value(a));
+    } else if (a == "--dabn") {
+      const std::string mode = value(a);
+      if (mode != "freeze" && mode != "adapt") throw UsageError{"--dabn takes freeze or adapt, got '" + mode + "'"};
+      cl.overrides.push_back("policy.dabn=" + mode);
+    } else if (a == "--duration") {
+      const std::string text = value(a);
+      char* end = nullptr;
+      const double s = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || !(s >= 0) || s > 1e7) {
+        throw UsageError{"--duration takes seconds (a number >= 0), got '" + text + "'"};
+      }
+      cl.duration_s = s;
+    } else if (a == "--output-dir") {
+      cl.output_dir = value(a);
+    } else if (a == "--quiet") {
+      cl.quiet = true;
+    } else if (cl.mode.empty() && !a.starts_with("-")) {
+      throw UsageError{"unknown mode '" + std::string(a) + "' (run, record or replay)"};
+    } else {
+      throw UsageError{"unknown option '" + std::string(a) + "'"};
+    }
+  }
+  return cl;
+}
+
+// outputs.dir from the config (relative to the config's folder), unless --output-dir.
+std::string output_dir(const CommandLine& cl, const YAML::Node& root, const std::string& config_dir) {
+  if (!cl.output_dir.empty()) return cl.output_dir;
+  // (yaml-cpp: a missing key is an invalid node; only IsDefined() may be asked of it.)
+  const YAML::Node outputs = root["outputs"];
+  if (!outputs.IsDefined() || !outputs.IsMap()) return "runs/latest";
+  const YAML::Node dir_node = outputs["dir"];
+  if (dir_node.IsDefined() && dir_node.IsScalar()) {
+    const std::filesystem::path dir = dir_node.Scalar();
+    return dir.is_absolute() ? dir.string() : (std::filesystem::path(config_dir) / dir).string();
+  }
+  return "runs/latest";
+}
+
+int run(const CommandLine& cl) {
+  YAML::Node root = omni::robot::load_config_file(cl.config);
+  for (const std::string& assignment : cl.overrides) omni::robot::apply_override(root, assignment);
+  const omni::robot::Params config(root, "");
+
+  omni::robot::AppOptions options;
+  options.config_dir = std::filesystem::absolute(cl.config).parent_path().string();
+  options.output_dir = output_dir(cl, root, options.config_dir);
+  options.duration_s = cl.duration_s;
+  options.quiet = cl.quiet;
+
+  omni::robot::install_stop_handlers();
+  if (cl.mode == "run") return omni::robot::run_closed_loop(config, options);
+  if (cl.mode == "record") return omni::robot::run_record(config, options);
+  return omni::robot::run_replay(config, options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandLine cl;
+  try {
+    cl = parse_command_line(argc, argv);
+    if (cl.help) {
+      std::fputs(mode_help(cl.mode), stdout);
+      return 0;
+    }
+    if (cl.mode.empty()) throw UsageError{"no mode given (run, record or replay)"};
+    if (cl.config.empty()) throw UsageError{"no config given (--config FILE)"};
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "omni-robot: %s\n(see omni-robot --help)\n", e.message.c_str());
+    return 2;
+  }
+  try {
+    return run(cl);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "omni-robot: config: %s\n", e.what());
+    return 2;
+  } catch (const omni::Error& e) {
+    std::fprintf(stderr, "omni-robot: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "omni-robot: error: %s\n", e.what());
+    return 1;
+  }
+}

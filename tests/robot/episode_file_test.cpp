@@ -1,0 +1,522 @@
+// ACT-layout HDF5 episodes: our writer -> our reader, the layout as HDF5 itself sees it,
+// h5py's files (the PyTorch reference's synthetic.py, an ACT-style float32 file) and h5py
+// reading ours, a file left by a process that died after a flush, and rejections.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "camera/camera.h"
+#include "record/episode_file.h"
+#include "tiny_policy.h"
+
+namespace omni::robot {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) { return testing::scratch_dir(name); }
+
+// Frame t of a camera: every pixel's B, G, R are distinct functions of (t, y, x, camera).
+cv::Mat test_frame(int camera, int t, int height, int width) {
+  cv::Mat bgr(height, width, CV_8UC3);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>((t * 7 + y * 3 + x + camera * 50) % 256),
+                                          static_cast<uchar>((t + y + 2 * x + 1) % 256),
+                                          static_cast<uchar>((255 - t - x * y) % 256));
+    }
+  }
+  return bgr;
+}
+
+double qpos_value(int t, int d) { return 0.25 * t - 0.01 * d + 1e-9 * t * d; }
+double action_value(int t, int d) { return -0.5 * t + 0.125 * d; }
+
+// Writes `length` steps of two cameras (cam_wrist 5x4, cam_high 8x6) and dim 13.
+void write_test_episode(const std::string& path, int length, bool close = true) {
+  EpisodeWriter writer(path, {{"cam_wrist", 4, 5}, {"cam_high", 6, 8}}, 13, true, "pick");
+  std::vector<double> qpos(13), action(13);
+  for (int t = 0; t < length; ++t) {
+    const std::vector<cv::Mat> frames{test_frame(0, t, 4, 5), test_frame(1, t, 6, 8)};
+    for (int d = 0; d < 13; ++d) {
+      qpos[d] = qpos_value(t, d);
+      action[d] = action_value(t, d);
+    }
+    writer.append(frames, qpos, action);
+  }
+  EXPECT_EQ(writer.length(), static_cast<std::size_t>(length));
+  if (close) writer.close();
+}
+
+bool python_has_h5py() { return std::system("/usr/bin/python3 -c 'import h5py' >/dev/null 2>&1") == 0; }
+
+// The PyTorch reference (converters/torch).
+fs::path torch_reference_dir() { return testing::source_root() / "converters" / "torch"; }
+
+int run_python(const std::string& script, const fs::path& dir) {
+  const fs::path file = dir / "script.py";
+  std::ofstream(file) << script;
+  return std::system(("/usr/bin/python3 " + file.string()).c_str());
+}
+
+TEST(EpisodeFile, RoundTripKeepsEveryValue) {
+  const fs::path path = temp_dir("round_trip") / "episode_0.hdf5";
+  write_test_episode(path.string(), 5);
+
+  EpisodeReader reader(path.string());
+  EXPECT_EQ(reader.length(), 5u);
+  EXPECT_EQ(reader.qpos_dim(), 13u);
+  EXPECT_EQ(reader.action_dim(), 13u);
+  EXPECT_TRUE(reader.sim());
+  EXPECT_EQ(reader.task(), "pick");
+  ASSERT_EQ(reader.cameras().size(), 2u);
+  // HDF5 lists the datasets by name.
+  EXPECT_EQ(reader.cameras()[0].name, "cam_high");
+  EXPECT_EQ(reader.cameras()[0].height, 6);
+  EXPECT_EQ(reader.cameras()[0].width, 8);
+  EXPECT_EQ(reader.cameras()[1].name, "cam_wrist");
+  EXPECT_EQ(reader.camera_index("cam_wrist"), 1u);
+  EXPECT_THROW(reader.camera_index("cam_chest"), Error);
+
+  cv::Mat rgb, bgr;
+  for (int t = 0; t < 5; ++t) {
+    for (int c = 0; c < 2; ++c) {
+      const int camera = c == 0 ? 1 : 0;  // file order: cam_high (written second), cam_wrist
+      const cv::Mat expected = test_frame(camera, t, c == 0 ? 6 : 4, c == 0 ? 8 : 5);
+      reader.read_bgr(c, t, bgr);
+      ASSERT_EQ(bgr.size(), expected.size());
+      EXPECT_EQ(cv::norm(bgr, expected, cv::NORM_INF), 0) << "camera " << c << " frame " << t;
+      reader.read_rgb(c, t, rgb);
+      // Stored as RGB: channel 0 of the file is the frame's red.
+      EXPECT_EQ(rgb.at<cv::Vec3b>(1, 2)[0], expected.at<cv::Vec3b>(1, 2)[2]);
+      EXPECT_EQ(rgb.at<cv::Vec3b>(1, 2)[2], expected.at<cv::Vec3b>(1, 2)[0]);
+    }
+    std::vector<double> qpos(13), action(13);
+    reader.read_qpos(t, qpos);
+    reader.read_action(t, action);
+    for (int d = 0; d < 13; ++d) {
+      EXPECT_EQ(qpos[d], qpos_value(t, d));
+      EXPECT_EQ(action[d], action_value(t, d));
+    }
+  }
+  std::vector<double> row(13);
+  EXPECT_THROW(reader.read_qpos(5, row), Error);
+  EXPECT_THROW(reader.read_rgb(2, 0, rgb), Error);
+  std::vector<double> short_row(12);
+  EXPECT_THROW(reader.read_action(0, short_row), Error);
+}
+
+TEST(EpisodeFile, DatasetsAreChunkedAndExtendible) {
+  const fs::path path = temp_dir("extendible") / "episode.hdf5";
+  write_test_episode(path.string(), 70);  // more rows than one qpos chunk (64)
+
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  for (const char* name : {"/observations/images/cam_high", "/observations/qpos", "/action"}) {
+    const hid_t dataset = H5Dopen2(file, name, H5P_DEFAULT);
+    ASSERT_GE(dataset, 0) << name;
+    const hid_t properties = H5Dget_create_plist(dataset);
+    EXPECT_EQ(H5Pget_layout(properties), H5D_CHUNKED) << name;
+    const hid_t space = H5Dget_space(dataset);
+    hsize_t dims[4] = {}, max_dims[4] = {};
+    H5Sget_simple_extent_dims(space, dims, max_dims);
+    EXPECT_EQ(dims[0], 70u) << name;
+    EXPECT_EQ(max_dims[0], H5S_UNLIMITED) << name;
+    const hid_t type = H5Dget_type(dataset);
+    if (std::string(name).find("images") != std::string::npos) {
+      EXPECT_TRUE(H5Tequal(type, H5T_STD_U8LE) > 0);
+      EXPECT_EQ(dims[1], 6u);
+      EXPECT_EQ(dims[2], 8u);
+      EXPECT_EQ(dims[3], 3u);
+    } else {
+      EXPECT_TRUE(H5Tequal(type, H5T_IEEE_F64LE) > 0) << name;
+      EXPECT_EQ(dims[1], 13u);
+    }
+    H5Tclose(type);
+    H5Sclose(space);
+    H5Pclose(properties);
+    H5Dclose(dataset);
+  }
+  H5Fclose(file);
+
+  EpisodeReader reader(path.string());
+  std::vector<double> qpos(13);
+  reader.read_qpos(69, qpos);
+  EXPECT_EQ(qpos[3], qpos_value(69, 3));
+  cv::Mat bgr;
+  reader.read_bgr(0, 66, bgr);
+  EXPECT_EQ(cv::norm(bgr, test_frame(1, 66, 6, 8), cv::NORM_INF), 0);
+}
+
+TEST(EpisodeFile, AFlushedEpisodeSurvivesAProcessThatDies) {
+  const fs::path path = temp_dir("died") / "episode.hdf5";
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    EpisodeWriter writer(path.string(), {{"cam_high", 6, 8}}, 13, true);
+    std::vector<double> qpos(13, 0.5), action(13, 0.25);
+    for (int t = 0; t < 3; ++t) writer.append(std::vector<cv::Mat>{test_frame(1, t, 6, 8)}, qpos, action);
+    writer.flush();
+    ::_exit(0);  // no close, no destructors: what a crash after the last flush leaves
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EpisodeReader reader(path.string());
+  EXPECT_EQ(reader.length(), 3u);
+  cv::Mat bgr;
+  reader.read_bgr(0, 2, bgr);
+  EXPECT_EQ(cv::norm(bgr, test_frame(1, 2, 6, 8), cv::NORM_INF), 0);
+}
+
+// Expects the reader to throw omni::Error whose message contains `needle`.
+void expect_rejected(const fs::path& path, const std::string& needle) {
+  try {
+    EpisodeReader reader(path.string());
+    ADD_FAILURE() << path << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(EpisodeFile, RejectsFilesThatAreNotEpisodes) {
+  const fs::path dir = temp_dir("reject");
+  expect_rejected(dir / "missing.hdf5", "no such episode file");
+
+  std::ofstream(dir / "text.hdf5") << "these are not the bytes of an HDF5 file\n";
+  expect_rejected(dir / "text.hdf5", "not an HDF5 file");
+
+  // A valid episode cut in half.
+  write_test_episode((dir / "whole.hdf5").string(), 20);
+  fs::copy_file(dir / "whole.hdf5", dir / "truncated.hdf5");
+  fs::resize_file(dir / "truncated.hdf5", fs::file_size(dir / "whole.hdf5") / 2);
+  expect_rejected(dir / "truncated.hdf5", "truncated");
+
+  // HDF5 signature, then garbage.
+  {
+    std::ofstream garbage(dir / "garbage.hdf5", std::ios::binary);
+    garbage << "\x89HDF\r\n\x1a\n";
+    for (int i = 0; i < 4096; ++i) garbage.put(static_cast<char>((i * 131 + 7) % 256));
+  }
+  EXPECT_THROW(EpisodeReader((dir / "garbage.hdf5").string()), Error);
+
+  // HDF5 files of another layout, written with the C API.
+  auto make_file = [&](const std::string& name, auto&& fill) {
+    const fs::path path = dir / name;
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    fill(file);
+    H5Fclose(file);
+    return path;
+  };
+  auto dataset = [](hid_t where, const char* name, hid_t type, std::vector<hsize_t> dims) {
+    const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    const hid_t id = H5Dcreate2(where, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dclose(id);
+    H5Sclose(space);
+  };
+  auto groups = [](hid_t file) {
+    H5Gclose(H5Gcreate2(file, "observations", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    H5Gclose(H5Gcreate2(file, "observations/images", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  };
+  expect_rejected(make_file("other.hdf5", [&](hid_t f) { dataset(f, "weights", H5T_IEEE_F32LE, {4, 4}); }),
+                  "not an ACT episode");
+  expect_rejected(make_file("no_cameras.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {3, 13});
+                            }),
+                  "no camera");
+  expect_rejected(make_file("float_images.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "observations/images/cam_high", H5T_IEEE_F32LE, {3, 4, 5, 3});
+                            }),
+                  "is not uint8");
+  expect_rejected(make_file("gray_images.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "observations/images/cam_high", H5T_STD_U8LE, {3, 4, 5, 1});
+                            }),
+                  "expected [T, H, W, 3]");
+  expect_rejected(make_file("short_action.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {2, 13});
+                              dataset(f, "observations/images/cam_high", H5T_STD_U8LE, {3, 4, 5, 3});
+                            }),
+                  "/action has 2 rows");
+  expect_rejected(make_file("short_camera.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "observations/images/cam_high", H5T_STD_U8LE, {2, 4, 5, 3});
+                            }),
+                  "has 2 frames");
+  expect_rejected(make_file("int_qpos.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              dataset(f, "observations/qpos", H5T_STD_I32LE, {3, 13});
+                              dataset(f, "action", H5T_IEEE_F32LE, {3, 13});
+                              dataset(f, "observations/images/cam_high", H5T_STD_U8LE, {3, 4, 5, 3});
+                            }),
+                  "/observations/qpos is not float");
+  expect_rejected(make_file("qpos_group.hdf5",
+                            [&](hid_t f) {
+                              groups(f);
+                              H5Gclose(H5Gcreate2(f, "observations/qpos", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+                            }),
+                  "is not a dataset");
+}
+
+TEST(EpisodeFile, WriterRejectsWrongSizes) {
+  const fs::path path = temp_dir("writer_reject") / "episode.hdf5";
+  EXPECT_THROW(EpisodeWriter(path.string(), {}, 13, true), Error);
+  EXPECT_THROW(EpisodeWriter(path.string(), {{"a/b", 4, 4}}, 13, true), Error);
+  EXPECT_THROW(EpisodeWriter(path.string(), {{"cam", 4, 4}, {"cam", 4, 4}}, 13, true), Error);
+  EpisodeWriter writer(path.string(), {{"cam", 4, 5}}, 3, false);
+  std::vector<double> row(3, 0.0), long_row(4, 0.0);
+  EXPECT_THROW(writer.append(std::vector<cv::Mat>{test_frame(0, 0, 5, 4)}, row, row), Error);  // 4x5 vs 5x4
+  EXPECT_THROW(writer.append(std::vector<cv::Mat>{test_frame(0, 0, 4, 5)}, long_row, row), Error);
+  EXPECT_THROW(writer.append(std::vector<cv::Mat>{}, row, row), Error);
+  writer.append(std::vector<cv::Mat>{test_frame(0, 0, 4, 5)}, row, row);
+  writer.close();
+  EpisodeReader reader(path.string());
+  EXPECT_EQ(reader.length(), 1u);
+  EXPECT_FALSE(reader.sim());
+  EXPECT_EQ(reader.task(), "");
+}
+
+TEST(EpisodeFile, ReadsTheTorchReferencesSyntheticEpisodes) {
+  if (!python_has_h5py()) GTEST_SKIP() << "/usr/bin/python3 has no h5py";
+  const fs::path dir = temp_dir("synthetic");
+  const std::string command = "cd " + torch_reference_dir().string() +
+                              " && /usr/bin/python3 -m omniadapt.synthetic " + dir.string() +
+                              " --episodes 2 --length 9 --image-size 32x40 --task pour >/dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  for (int e = 0; e < 2; ++e) {
+    EpisodeReader reader((dir / ("episode_" + std::to_string(e) + ".hdf5")).string());
+    EXPECT_EQ(reader.length(), 9u);
+    EXPECT_EQ(reader.qpos_dim(), 13u);
+    EXPECT_TRUE(reader.sim());
+    EXPECT_EQ(reader.task(), "pour");
+    ASSERT_EQ(reader.cameras().size(), 2u);
+    EXPECT_EQ(reader.cameras()[0].name, "cam_high");
+    EXPECT_EQ(reader.cameras()[0].height, 32);
+    EXPECT_EQ(reader.cameras()[0].width, 40);
+    // synthetic.py writes qpos = traj[:-1], action = traj[1:] (float32).
+    std::vector<double> qpos(13), previous_action(13);
+    for (std::size_t t = 0; t < 9; ++t) {
+      reader.read_qpos(t, qpos);
+      if (t > 0) {
+        for (int d = 0; d < 13; ++d) EXPECT_EQ(qpos[d], previous_action[d]) << "t " << t << " d " << d;
+      }
+      reader.read_action(t, previous_action);
+      for (int d = 0; d < 13; ++d) EXPECT_EQ(static_cast<double>(static_cast<float>(qpos[d])), qpos[d]);
+    }
+    // Its frames are noise below 40 plus one 8x8 square at 255 in the camera's channel.
+    cv::Mat rgb;
+    reader.read_rgb(0, 3, rgb);
+    double low = 0, high = 0;
+    std::vector<cv::Mat> channels;
+    cv::split(rgb, channels);
+    cv::minMaxLoc(channels[0], &low, &high);
+    EXPECT_EQ(high, 255);
+    EXPECT_EQ(cv::countNonZero(channels[0] == 255), 64);
+  }
+}
+
+TEST(EpisodeFile, ReadsAnActStyleFloat32FileAndH5pyReadsOurs) {
+  if (!python_has_h5py()) GTEST_SKIP() << "/usr/bin/python3 has no h5py";
+  const fs::path dir = temp_dir("h5py");
+  // As ACT's record_sim_episodes.py writes: float32 qpos/qvel/action (14-D), chunked images.
+  const std::string writer = R"(
+import h5py, numpy as np
+T, D = 6, 14
+with h5py.File(")" + (dir / "act.hdf5").string() + R"(", "w") as root:
+    root.attrs["sim"] = True
+    obs = root.create_group("observations")
+    image = obs.create_group("images")
+    for c, cam in enumerate(["top", "angle"]):
+        ds = image.create_dataset(cam, (T, 12, 16, 3), dtype="uint8", chunks=(1, 12, 16, 3))
+        t, y, x, ch = np.meshgrid(np.arange(T), np.arange(12), np.arange(16), np.arange(3), indexing="ij")
+        ds[...] = ((t * 11 + y * 5 + x * 3 + ch * 70 + c) % 256).astype(np.uint8)
+    obs.create_dataset("qpos", data=(np.arange(T * D).reshape(T, D) * 0.1).astype(np.float32))
+    obs.create_dataset("qvel", (T, D))
+    root.create_dataset("action", data=(np.arange(T * D).reshape(T, D) * -0.5).astype(np.float32))
+)";
+  ASSERT_EQ(run_python(writer, dir), 0);
+  EpisodeReader reader((dir / "act.hdf5").string());
+  EXPECT_EQ(reader.length(), 6u);
+  EXPECT_EQ(reader.qpos_dim(), 14u);
+  EXPECT_EQ(reader.action_dim(), 14u);
+  EXPECT_TRUE(reader.sim());
+  ASSERT_EQ(reader.cameras().size(), 2u);
+  EXPECT_EQ(reader.cameras()[0].name, "angle");  // by name
+  EXPECT_EQ(reader.cameras()[1].name, "top");
+  std::vector<double> qpos(14), action(14);
+  reader.read_qpos(4, qpos);
+  reader.read_action(4, action);
+  for (int d = 0; d < 14; ++d) {
+    EXPECT_EQ(qpos[d], static_cast<double>(static_cast<float>((4 * 14 + d) * 0.1)));
+    EXPECT_EQ(action[d], (4 * 14 + d) * -0.5);
+  }
+  cv::Mat rgb;
+  reader.read_rgb(1, 5, rgb);  // "top", c = 0
+  for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(rgb.at<cv::Vec3b>(7, 9)[ch], (5 * 11 + 7 * 5 + 9 * 3 + ch * 70) % 256);
+
+  // h5py reads what we write: dtypes, shapes, values, and sim as a numpy bool.
+  const fs::path ours = dir / "ours.hdf5";
+  write_test_episode(ours.string(), 4);
+  const std::string checker = R"(
+import sys, h5py, numpy as np
+with h5py.File(")" + ours.string() + R"(", "r") as f:
+    assert f.attrs["sim"] is np.True_ or f.attrs["sim"] == True, repr(f.attrs["sim"])
+    assert isinstance(f.attrs["sim"], np.bool_), type(f.attrs["sim"])
+    assert f.attrs["task"] == "pick", f.attrs["task"]
+    img = f["/observations/images/cam_high"]
+    assert img.dtype == np.uint8 and img.shape == (4, 6, 8, 3), (img.dtype, img.shape)
+    assert img.maxshape[0] is None
+    q = f["/observations/qpos"][()]
+    a = f["/action"][()]
+    assert q.dtype == np.float64 and q.shape == (4, 13) and a.shape == (4, 13)
+    t, d = 3, 5
+    assert q[t, d] == 0.25 * t - 0.01 * d + 1e-9 * t * d, q[t, d]
+    assert a[t, d] == -0.5 * t + 0.125 * d
+    # pixel (y=2, x=3) of frame 1 of cam_high (camera 1): stored R, G, B
+    y, x, t = 2, 3, 1
+    assert list(img[t, y, x]) == [(255 - t - x * y) % 256, (t + y + 2 * x + 1) % 256, (t * 7 + y * 3 + x + 50) % 256], img[t, y, x]
+)";
+  EXPECT_EQ(run_python(checker, dir), 0);
+}
+
+// ALOHA's compressed layout: every frame a JPEG row, zero-padded to the longest; qpos/action
+// float32 as h5py's default; compress_len [cameras, T]; attribute compress.
+void write_compressed_episode(const fs::path& path, int length, bool corrupt_last) {
+  std::vector<std::vector<uchar>> jpegs;
+  std::size_t padded = 0;
+  for (int t = 0; t < length; ++t) {
+    cv::Mat frame(48, 64, CV_8UC3);
+    for (int y = 0; y < 48; ++y) {
+      for (int x = 0; x < 64; ++x) frame.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 4, y * 5, 40 + t * 20);
+    }
+    std::vector<uchar> jpeg;
+    cv::imencode(".jpg", frame, jpeg, {cv::IMWRITE_JPEG_QUALITY, 95});
+    if (corrupt_last && t == length - 1) std::fill(jpeg.begin() + 2, jpeg.end(), 0x5a);
+    padded = std::max(padded, jpeg.size());
+    jpegs.push_back(std::move(jpeg));
+  }
+  std::vector<uchar> rows(static_cast<std::size_t>(length) * padded, 0);
+  for (int t = 0; t < length; ++t) std::copy(jpegs[t].begin(), jpegs[t].end(), rows.begin() + t * padded);
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  H5Gclose(H5Gcreate2(file, "observations", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  H5Gclose(H5Gcreate2(file, "observations/images", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  auto write = [&](const char* name, hid_t file_type, hid_t memory_type, std::vector<hsize_t> dims, const void* data) {
+    const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    const hid_t dataset = H5Dcreate2(file, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+    H5Dclose(dataset);
+    H5Sclose(space);
+  };
+  const hsize_t t_rows = static_cast<hsize_t>(length);
+  write("observations/images/cam_high", H5T_STD_U8LE, H5T_NATIVE_UINT8, {t_rows, padded}, rows.data());
+  std::vector<float> qpos(static_cast<std::size_t>(length) * 14);
+  for (std::size_t i = 0; i < qpos.size(); ++i) qpos[i] = 0.5f * static_cast<float>(i);
+  write("observations/qpos", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t_rows, 14}, qpos.data());
+  write("action", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t_rows, 14}, qpos.data());
+  std::vector<float> lengths;
+  for (const auto& jpeg : jpegs) lengths.push_back(static_cast<float>(jpeg.size()));
+  write("compress_len", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {1, t_rows}, lengths.data());
+  H5Fclose(file);
+}
+
+TEST(EpisodeFile, ReadsAlohasJpegCompressedEpisodes) {
+  const fs::path dir = temp_dir("compressed");
+  write_compressed_episode(dir / "aloha.hdf5", 4, false);
+  EpisodeReader reader((dir / "aloha.hdf5").string());
+  EXPECT_EQ(reader.length(), 4u);
+  EXPECT_EQ(reader.qpos_dim(), 14u);
+  ASSERT_EQ(reader.cameras().size(), 1u);
+  EXPECT_EQ(reader.cameras()[0].height, 48);
+  EXPECT_EQ(reader.cameras()[0].width, 64);
+  cv::Mat rgb;
+  for (int t = 0; t < 4; ++t) {
+    reader.read_rgb(0, t, rgb);
+    ASSERT_EQ(rgb.size(), cv::Size(64, 48));
+    // JPEG is lossy: the smooth test picture comes back within a few levels. Channel order
+    // is the encoded one (what cv2.imencode got is what ACT's loader gets back).
+    const cv::Vec3b centre = rgb.at<cv::Vec3b>(24, 32);
+    EXPECT_NEAR(centre[0], 32 * 4, 6);
+    EXPECT_NEAR(centre[1], 24 * 5, 6);
+    EXPECT_NEAR(centre[2], 40 + t * 20, 6);
+  }
+  std::vector<double> qpos(14);
+  reader.read_qpos(1, qpos);
+  EXPECT_EQ(qpos[3], 0.5 * 17);
+
+  write_compressed_episode(dir / "corrupt.hdf5", 3, true);
+  EpisodeReader corrupt((dir / "corrupt.hdf5").string());
+  reader.read_rgb(0, 0, rgb);
+  EXPECT_THROW(corrupt.read_rgb(0, 2, rgb), Error);
+}
+
+TEST(Hdf5Camera, ServesAnEpisodesFramesInOrderAsBgr) {
+  const fs::path dir = temp_dir("camera");
+  write_test_episode((dir / "episode_0.hdf5").string(), 3);
+  SimulatedClock clock;
+  CameraContext context;
+  context.clock = &clock;
+  context.config_dir = dir.string();  // the path below is relative to it
+
+  const YAML::Node spec = YAML::Load("{name: wrist, source: hdf5, path: episode_0.hdf5, camera: cam_wrist}");
+  std::unique_ptr<Camera> camera = open_camera(Params(spec, "cameras[0]"), context);
+  EXPECT_EQ(camera->name(), "wrist");
+  Frame frame;
+  for (int t = 0; t < 3; ++t) {
+    ASSERT_TRUE(camera->grab(100 + t, frame));
+    EXPECT_EQ(frame.sequence, static_cast<std::uint64_t>(t));
+    EXPECT_EQ(frame.stamp, 100 + t);
+    EXPECT_EQ(cv::norm(frame.bgr, test_frame(0, t, 4, 5), cv::NORM_INF), 0) << "frame " << t;
+  }
+  EXPECT_FALSE(camera->grab(200, frame));  // the end, no loop
+
+  const YAML::Node looping = YAML::Load("{name: cam_high, source: hdf5, path: episode_0.hdf5, loop: true}");
+  camera = open_camera(Params(looping, "cameras[1]"), context);
+  for (int t = 0; t < 7; ++t) {
+    ASSERT_TRUE(camera->grab(t, frame));
+    EXPECT_EQ(cv::norm(frame.bgr, test_frame(1, t % 3, 6, 8), cv::NORM_INF), 0) << "grab " << t;
+  }
+  EXPECT_EQ(frame.sequence, 6u);
+
+  auto message = [&](const std::string& yaml) {
+    try {
+      open_camera(Params(YAML::Load(yaml), "cameras[2]"), context);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("{name: x, source: hdf5, path: episode_0.hdf5}").find("cameras[2].camera: "), std::string::npos);
+  EXPECT_NE(message("{name: cam_high, source: hdf5, path: nothing.hdf5}").find("cameras[2].path: "), std::string::npos);
+  EXPECT_NE(message("{name: cam_high, source: hdf5, path: episode_0.hdf5, lop: true}").find("lop"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace omni::robot

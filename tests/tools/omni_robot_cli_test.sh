@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# omni-robot as a user meets it: help, usage errors, config errors that name the key, and a
+# short simulated run of the tiny golden policy on the simulated robot and synthetic scene.
+# usage: omni_robot_cli_test.sh OMNI_ROBOT OMNI_CONVERT GOLDEN_DIR
+set -u
+ROBOT=$1
+CONVERT=$2
+G=$3
+. "$(dirname "$0")/cli_expect.sh"
+
+expect 0 "usage: omni-robot run\|record\|replay" -- "$ROBOT" --help
+expect 0 "usage: omni-robot run --config" -- "$ROBOT" run --help
+expect 0 "usage: omni-robot record" -- "$ROBOT" record --help
+expect 0 "usage: omni-robot replay" -- "$ROBOT" replay --help
+expect 2 "no mode given" -- "$ROBOT"
+expect 2 "unknown mode 'fly'" -- "$ROBOT" fly
+expect 2 "no config given" -- "$ROBOT" run
+expect 2 "unknown option '--bogus'" -- "$ROBOT" run --config x.yaml --bogus
+expect 2 "--config needs a value" -- "$ROBOT" run --config
+expect 2 "--dabn takes freeze or adapt, got 'warm'" -- "$ROBOT" run --config x.yaml --dabn warm
+expect 2 "--duration takes seconds" -- "$ROBOT" run --config x.yaml --duration soon
+expect 2 "config: $T/missing.yaml: cannot read the file" -- "$ROBOT" run --config "$T/missing.yaml"
+
+"$CONVERT" "$G/act.onnx" -o "$T/tiny.omni" > /dev/null || fail "omni-convert failed"
+# The tiny policy (views cam_high and cam_wrist at 32x40) on the simulated robot.
+cat > "$T/tiny.yaml" <<YAML
+cameras:
+  - {name: cam_high, source: synthetic, viewpoint: head, width: 80, height: 64}
+  - {name: cam_wrist, source: synthetic, viewpoint: wrist, width: 80, height: 64}
+scene: {seed: 3, width: 80, height: 64}
+robot:
+  limbs:
+    - {driver: sim_arm, name: arm, limits: {lower: [-3, -3, -3, -3, -3, -3, -3], upper: [3, 3, 3, 3, 3, 3, 3], max_step: 0.5}}
+    - {driver: sim_hand, name: hand, limits: {lower: [-3, -3, -3, -3, -3, -3], upper: [3, 3, 3, 3, 3, 3], max_step: 0.5}}
+policy: {model: tiny.omni, task: task_a}
+task: {keep: [hand, apple]}
+masking: {mode: background, hand_dilation_px: 3}
+loop: {clock: simulated}
+outputs: {snapshot_every: 0}
+YAML
+printf 'rates: {policy_hz: 30, comand_hz: 100}\n' > "$T/typo.yaml"
+printf 'robott: {}\n' > "$T/top_typo.yaml"
+printf 'rates: [1, 2\n' > "$T/syntax.yaml"
+
+expect 2 "config: unknown config key\(s\): rates.comand_hz" -- "$ROBOT" run --config "$T/typo.yaml"
+expect 2 "config: unknown config key\(s\): robott" -- "$ROBOT" run --config "$T/top_typo.yaml"
+expect 2 "config: $T/syntax.yaml: line [0-9]+" -- "$ROBOT" run --config "$T/syntax.yaml"
+expect 2 "config: rates.policy_hz: expected a number, got 'fast'" -- "$ROBOT" run --config "$T/tiny.yaml" --set rates.policy_hz=fast
+expect 2 "config: rates.command_hz: must be a rate from 0.1 to 10000 Hz" -- "$ROBOT" run --config "$T/tiny.yaml" --set rates.command_hz=0
+expect 2 "config: --set 'rates': expected key.path=value" -- "$ROBOT" run --config "$T/tiny.yaml" --set rates
+expect 2 "config: loop.clock: 'wall' is not one of: realtime, simulated" -- "$ROBOT" run --config "$T/tiny.yaml" --set loop.clock=wall
+expect 2 "config: policy.model: no such file: .*nowhere.omni" -- "$ROBOT" run --config "$T/tiny.yaml" --set policy.model=nowhere.omni
+expect 2 "config: policy.task: .*task_a" -- "$ROBOT" run --config "$T/tiny.yaml" --task juggle
+expect 2 "config: robot.limbs\[0\].limits.lower: has 1 values, the limb has 7 DOF" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "robot.limbs=[{driver: sim_arm, name: a, limits: {lower: [0], upper: [1]}}]"
+expect 2 "config: robot.limbs: the limbs have 7 DOF in all, the model's state_dim is 13" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "robot.limbs=[{driver: sim_arm, name: a, limits: {lower: [-1,-1,-1,-1,-1,-1,-1], upper: [1,1,1,1,1,1,1]}}]"
+expect 2 "config: cameras\[1\].name: 'cam_chest' is not a view of the model \(its views: cam_high, cam_wrist\)" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "cameras=[{name: cam_high, source: synthetic, viewpoint: head}, {name: cam_chest, source: synthetic, viewpoint: chest}]"
+expect 2 "config: cameras: no camera for the model's view 'cam_wrist'" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "cameras=[{name: cam_high, source: synthetic, viewpoint: head}]"
+head -c 2000 /dev/urandom > "$T/garbage.omni"
+expect 1 "omni-robot: error: " -- "$ROBOT" run --config "$T/tiny.yaml" --set policy.model=garbage.omni
+
+# A real run: 1 s of simulated time, then the latency table and the files.
+expect 0 "camera->command" -- "$ROBOT" run --config "$T/tiny.yaml" --duration 1 --output-dir "$T/run1" --quiet
+for f in metrics.json actions.npy latency_histogram.png annotated.avi; do
+  [ -s "$T/run1/$f" ] || fail "run did not write $f"
+done
+grep -q '"deadline_misses"' "$T/run1/metrics.json" || fail "metrics.json has no deadline misses"
+expect 0 "video: $T/run2/annotated.avi" -- "$ROBOT" run --config "$T/tiny.yaml" --duration 1 --output-dir "$T/run2" --quiet
+cmp -s "$T/run1/actions.npy" "$T/run2/actions.npy" || fail "two simulated runs sent different commands"
+# outputs.dir is relative to the config's folder; --output-dir (above) to the working folder.
+expect 0 "metrics: $T/from_config/metrics.json" -- "$ROBOT" run --config "$T/tiny.yaml" --duration 0.3 --set outputs.dir=from_config --quiet
+expect 0 "task task_b" -- "$ROBOT" run --config "$T/tiny.yaml" --task task_b --dabn adapt --duration 0.5 --output-dir "$T/run3"
+
+if [ "$failures" -eq 0 ]; then echo "omni-robot CLI: all checks passed"; else echo "omni-robot CLI: $failures failed"; exit 1; fi

@@ -69,6 +69,12 @@ masking:                      # vision/image_pipeline.h
   hand_dilation_px: 5         # the paper's 15 px is for 640x480; 5 px at 160x120
   segmenter: {kind: color}    # built-in colour prompts for "hand" (skin) and "apple" (red)
   tracker: {kind: flow}       # block-matching motion warp + disk clean-up (farneback: OpenCV dense flow, allocates)
+  consistency:                # inter-view check: a view whose mask disagrees with the others is re-segmented
+    min_iou: 0.65
+    masks: object             # compare the object masks: the hand is above the table plane, off the homography
+    plane_to_view:            # table plane (metres) -> pixels at 160x120, the calibration of the fixed views
+      cam_high:  [144, 49.1152, 71.5679, 0, -76.8303, 99.1426, 0, 0.613941, 0.894599]
+      cam_chest: [144, 62.3113, 51.0467, 0, -43.5774, 78.9249, 0, 0.778891, 0.638084]
 
 smoothing:
   ensemble_k: 0.01            # ACT temporal ensembling: weights exp(-k i), i = 0 the oldest

@@ -63,13 +63,22 @@ std::vector<const Params*> cameras_in_model_order(const Params& config, const st
   return ordered;
 }
 
-void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const SafetyFilter& safety) {
+void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const SafetyFilter& safety,
+                  const ImagePipeline::Counters& masks) {
   std::printf("\nlatency (stage times on the wall clock; camera->command on the loop clock):\n");
   print_metrics_table(stdout, loop.metrics());
   std::printf("\n%s", loop.watchdog().report().c_str());
   std::printf("safety: %s\n", safety.summary().c_str());
   std::printf("annotation: %llu ticks drawn, %llu dropped (drawing was busy)\n",
               static_cast<unsigned long long>(worker.taken()), static_cast<unsigned long long>(worker.dropped()));
+  std::printf("masks: %llu frames, %llu first-frame segmentations, %llu views re-initialized by the consistency check",
+              static_cast<unsigned long long>(masks.frames), static_cast<unsigned long long>(masks.segmentations),
+              static_cast<unsigned long long>(masks.reinitializations));
+  if (!masks.last_mean_iou.empty()) {
+    std::printf("; last mean IoU per view:");
+    for (double iou : masks.last_mean_iou) std::printf(" %.3f", iou);
+  }
+  std::printf("\n");
 }
 
 }  // namespace
@@ -184,10 +193,12 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   const std::vector<std::string> pictures = annotator.finish();
 
   // --- report ------------------------------------------------------------------------------
-  print_report(loop, worker, loop.safety());
+  print_report(loop, worker, loop.safety(), pipeline.counters());
   MetricCounters counters = loop.counters();
   counters.emplace_back("annotation_ticks_drawn", static_cast<double>(worker.taken()));
   counters.emplace_back("annotation_ticks_dropped", static_cast<double>(worker.dropped()));
+  counters.emplace_back("mask_segmentations", static_cast<double>(pipeline.counters().segmentations));
+  counters.emplace_back("mask_reinitializations", static_cast<double>(pipeline.counters().reinitializations));
   const std::filesystem::path out(options.output_dir);
   write_metrics_json((out / "metrics.json").string(), loop.metrics(), counters);
   std::printf("\nmetrics: %s\n", (out / "metrics.json").string().c_str());

@@ -20,7 +20,6 @@ robot:
       host: 127.0.0.1         # the real controller: 192.168.1.18
       port: 18080             # the real controller: 8080
       dof: 7                  # RM75
-      period_s: 0.01          # = 1 / rates.command_hz: the driver's step limit assumes it
       max_step_deg: 10        # the controller's limit between two movej_canfd frames
       max_speed_deg_s: 180    # and per second; the driver clamps to both
       follow: true            # movej_canfd high-follow mode

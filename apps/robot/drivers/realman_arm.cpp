@@ -126,7 +126,7 @@ RealmanArm::RealmanArm(const Params& params, const LimbContext& context)
       host_(params.string("host", realman::kDefaultHost)),
       port_(static_cast<int>(params.integer("port", realman::kDefaultPort))),
       joints_(dof()),
-      period_s_(positive(params, "period_s", 0.01)),
+      period_s_(positive(params, "period_s", context.command_period > 0 ? to_seconds(context.command_period) : 0.01)),
       reply_timeout_s_(positive(params, "reply_timeout_s", 0.1)),
       connect_timeout_s_(positive(params, "connect_timeout_s", 1.0)),
       max_step_wire_(positive(params, "max_step_deg", realman::kMaxStepDeg) * 1000.0),

@@ -7,6 +7,8 @@
 //      realtime_push: {enabled: false, port: 8089, cycle_ms: 5, ip: ""},
 //      reconnect_initial_s: 0.1, reconnect_max_s: 2.0, limits: {...}}
 //
+// period_s defaults to the app's command period (LimbContext::command_period, 1 / rates.command_hz).
+//
 // State: {"command":"get_current_arm_state"} -> {"state":"current_arm_state","arm_state":
 // {"joint":[...],"pose":[...],"arm_err":0,"sys_err":0}}, or, with realtime_push, the UDP
 // datagrams the controller pushes every cycle_ms ({"joint_status":{"joint_position":[...]}}).

@@ -114,7 +114,7 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   SimulatedClock simulated_clock(0);
   Clock& clock = settings.simulated ? static_cast<Clock&>(simulated_clock) : wall_clock;
 
-  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{&clock, options.config_dir});
+  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{&clock, options.config_dir, settings.command_period});
   robot_section.reject_unknown();
   if (robot->dof() != static_cast<std::size_t>(info.state_dim) || robot->dof() != static_cast<std::size_t>(info.action_dim)) {
     robot_section.fail("limbs", "the limbs have " + std::to_string(robot->dof()) + " DOF in all, the model's state_dim is " +

@@ -131,7 +131,7 @@ int run_record(const Params& config, const AppOptions& options) {
   if (config.has("scene")) scene = std::make_shared<SyntheticScene>(config.child("scene"));
 
   const Params robot_section = config.child("robot");
-  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{clock.get(), options.config_dir});
+  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{clock.get(), options.config_dir, loop.camera_period});
   const std::size_t dof = robot->dof();
   bool all_simulated = false;
   const std::vector<bool> is_hand = hand_dofs(robot_section, *robot, all_simulated);

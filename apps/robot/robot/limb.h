@@ -49,6 +49,7 @@ class Limb {
 struct LimbContext {
   const Clock* clock = nullptr;  // the loop's clock (simulated limbs integrate on it)
   std::string config_dir;
+  Nanos command_period = 0;      // how often command() comes (0: not known)
 };
 
 // Builds a limb from its robot.limbs[i] mapping (its "driver" key picked the factory; the

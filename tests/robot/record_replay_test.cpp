@@ -247,6 +247,36 @@ TEST_F(RecordReplay, PassiveRecordingKeepsOnlyMotionAndUsesTheNextStateAsAction)
   EXPECT_EQ(qpos, std::vector<double>(13, 0.0));  // the sim limbs' initial position
 }
 
+TEST_F(RecordReplay, MaskedRecordingKeepsOnlyTheHandAndTheObject) {
+  const fs::path dir = temp_dir("masked");
+  std::string yaml = record_config(1, 1.0);
+  yaml.replace(yaml.find("reset_s: 1.5"), 12, "reset_s: 1.5, store: masked");
+  yaml += "masking: {mode: background, hand_dilation_px: 3}\n";
+  ASSERT_EQ(record_into(dir, yaml), 0);
+  EpisodeReader masked((dir / "episode_0.hdf5").string());
+  EpisodeReader raw((recording_ / "episode_0.hdf5").string());
+  cv::Mat m, r;
+  masked.read_rgb(0, 0, m);  // cam_high, first frame: the scene from the same seed and home pose
+  raw.read_rgb(0, 0, r);
+  ASSERT_EQ(m.size(), r.size());
+  std::size_t black = 0, kept = 0, other = 0;
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x) {
+      const cv::Vec3b pm = m.at<cv::Vec3b>(y, x);
+      if (pm == cv::Vec3b(0, 0, 0)) {
+        ++black;
+      } else if (pm == r.at<cv::Vec3b>(y, x)) {
+        ++kept;  // a kept pixel is the camera's pixel, unchanged
+      } else {
+        ++other;
+      }
+    }
+  }
+  EXPECT_EQ(other, 0u);
+  EXPECT_GT(kept, 0u);                       // the hand and the apple are there
+  EXPECT_GT(black, m.total() / 2);           // the table and the floor are gone
+}
+
 // ---------------------------------------------------------------------------------------------
 // replay
 

@@ -107,6 +107,7 @@ record:                       # omni-robot record (record/record_mode.cpp)
   episode_s: 8
   reset_s: 2
   teleop: auto                # scripted with the synthetic scene and simulated limbs
+  store: masked               # frames as the policy sees them (masking above), so training matches inference
 
 replay:                       # omni-robot replay (record/replay_mode.cpp)
   episodes: ../../../build/demo/episodes   # what scripts/demo.sh records

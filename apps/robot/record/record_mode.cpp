@@ -11,6 +11,9 @@
 //     teleop: auto            # scripted | passive | auto (scripted with the synthetic scene and
 //                             #   only simulated limbs, else passive)
 //     flush_every: 30         # kept frames between flushes (a crash loses at most these)
+//     store: raw              # raw (the cameras' frames, ACT's layout) | masked (the masking
+//                             #   section applied, background black: what the policy sees, so
+//                             #   a policy trained on the files matches run and replay)
 //
 // One periodic loop at rates.camera_hz on absolute deadlines (the simulated clock when
 // loop.clock is simulated: the same config records the same files bit for bit). Each tick:
@@ -27,6 +30,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +42,7 @@
 #include "record/episode_file.h"
 #include "record/motion_filter.h"
 #include "robot/robot.h"
+#include "vision/image_pipeline.h"
 
 namespace omni::robot {
 
@@ -52,6 +57,9 @@ struct RecordSettings {
   MotionUnits units = MotionUnits::kDegrees;
   std::string teleop = "auto";
   int flush_every = 30;
+  // raw: the cameras' frames (ACT's layout); masked: the frames as the policy will see them
+  // (the masking section applied, background black), so training sees what inference sees.
+  bool store_masked = false;
 
   static RecordSettings from_config(const Params& record) {
     RecordSettings s;
@@ -72,6 +80,7 @@ struct RecordSettings {
     const std::int64_t flush = record.integer("flush_every", 30);
     if (flush < 1) record.fail("flush_every", "must be at least 1");
     s.flush_every = static_cast<int>(flush);
+    s.store_masked = record.choice("store", {"raw", "masked"}, "raw") == "masked";
     record.reject_unknown();
     return s;
   }
@@ -116,7 +125,9 @@ int run_record(const Params& config, const AppOptions& options) {
   const RecordSettings settings = RecordSettings::from_config(config.child("record"));
   const LoopSettings loop = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
                                                       config.child("safety"), config.child("loop"));
-  const std::string task = config.child("task").string("name", "");
+  const Params task_section = config.child("task");
+  const std::string task = task_section.string("name", "");
+  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
   const std::vector<Params> camera_specs = config.list("cameras");
   if (camera_specs.empty()) config.fail("cameras", "missing (record needs at least one camera)");
   const std::string output_dir = options.output_dir.empty() ? std::string(".") : options.output_dir;
@@ -157,7 +168,16 @@ int run_record(const Params& config, const AppOptions& options) {
   camera_context.scene = scene;
   camera_context.config_dir = options.config_dir;
   std::vector<std::unique_ptr<Camera>> cameras;
-  for (const Params& spec : camera_specs) cameras.push_back(open_camera(spec, camera_context));
+  std::vector<std::string> view_names;
+  for (const Params& spec : camera_specs) {
+    cameras.push_back(open_camera(spec, camera_context));
+    view_names.emplace_back(cameras.back()->name());
+  }
+  // store: masked runs the policy's mask pipeline; only its masks are used (the packed
+  // 1x1 image it also makes is not).
+  std::optional<ImagePipeline> pipeline;
+  std::vector<std::uint8_t> packed_scratch(3 * cameras.size());
+  if (settings.store_masked) pipeline.emplace(config.child("masking"), keep, view_names, 1, 1, options.config_dir);
 
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
@@ -165,7 +185,7 @@ int run_record(const Params& config, const AppOptions& options) {
 
   // Everything the loop touches, allocated once.
   std::vector<Frame> frames(cameras.size());
-  std::vector<cv::Mat> frame_images(cameras.size()), pending_images(cameras.size());
+  std::vector<cv::Mat> frame_images(cameras.size()), pending_images(cameras.size()), masked_images(cameras.size());
   std::vector<double> q(dof, 0.0), target(dof, 0.0), pending_q(dof, 0.0);
   const JointLimits& limits = robot->limits();
   MotionEnergyFilter filter(motion_energy_scale(is_hand, settings.units), settings.motion_threshold);
@@ -211,6 +231,15 @@ int run_record(const Params& config, const AppOptions& options) {
       if (!cameras[c]->grab(now, frames[c])) return false;
       frame_images[c] = frames[c].bgr;  // a header: shares the camera's buffer
     }
+    if (pipeline) {
+      pipeline->process(frames, packed_scratch);
+      for (std::size_t c = 0; c < cameras.size(); ++c) {
+        masked_images[c].create(frames[c].bgr.size(), CV_8UC3);
+        masked_images[c].setTo(cv::Scalar::all(0));
+        frames[c].bgr.copyTo(masked_images[c], pipeline->mask(c));
+        frame_images[c] = masked_images[c];
+      }
+    }
     return true;
   };
 
@@ -238,6 +267,7 @@ int run_record(const Params& config, const AppOptions& options) {
     const std::string path = episode_path(output_dir, e);
     std::unique_ptr<EpisodeWriter> writer;
     filter.reset();
+    if (pipeline) pipeline->reset();  // a new scene: segment the first frame again
     bool has_pending = false;
     std::uint64_t ticks = 0, kept = 0;
     int next_progress = 1;
@@ -265,7 +295,7 @@ int run_record(const Params& config, const AppOptions& options) {
           writer->append(frame_images, q, target);
         } else {
           if (has_pending) writer->append(pending_images, pending_q, q);
-          for (std::size_t c = 0; c < cameras.size(); ++c) frames[c].bgr.copyTo(pending_images[c]);
+          for (std::size_t c = 0; c < cameras.size(); ++c) frame_images[c].copyTo(pending_images[c]);
           std::copy(q.begin(), q.end(), pending_q.begin());
           has_pending = true;
         }

@@ -119,15 +119,24 @@ void DiskMorphology::disk_any(const cv::Rect& sources, const cv::Rect& target, b
   }
 }
 
-void DiskMorphology::dilate(const cv::Mat& in, cv::Mat& out) {
-  check_mask(in, "dilation");
-  check_distinct(in, out, "dilation");
+bool DiskMorphology::prepare(const cv::Mat& in, cv::Mat& out, const char* what, cv::Rect& box) {
+  check_mask(in, what);
+  check_distinct(in, out, what);
   out.create(in.size(), CV_8UC1);
   distance_.create(in.size(), CV_8UC1);
   fill_mask(out, 0);
-  const cv::Rect box = nonzero_bounds(in);
-  if (box.empty()) return;
-  if (radius_ == 0) return binarize_into(in, box, out);
+  box = nonzero_bounds(in);
+  if (box.empty()) return false;
+  if (radius_ == 0) {
+    binarize_into(in, box, out);
+    return false;
+  }
+  return true;
+}
+
+void DiskMorphology::dilate(const cv::Mat& in, cv::Mat& out) {
+  cv::Rect box;
+  if (!prepare(in, out, "dilation", box)) return;
   const cv::Rect grown = grow(box, radius_, in.size());
   // Outside `box` the mask is clear: its rows are the only sources.
   const cv::Rect sources(grown.x, box.y, grown.width, box.height);
@@ -136,14 +145,8 @@ void DiskMorphology::dilate(const cv::Mat& in, cv::Mat& out) {
 }
 
 void DiskMorphology::erode(const cv::Mat& in, cv::Mat& out) {
-  check_mask(in, "erosion");
-  check_distinct(in, out, "erosion");
-  out.create(in.size(), CV_8UC1);
-  distance_.create(in.size(), CV_8UC1);
-  fill_mask(out, 0);
-  const cv::Rect box = nonzero_bounds(in);
-  if (box.empty()) return;
-  if (radius_ == 0) return binarize_into(in, box, out);
+  cv::Rect box;
+  if (!prepare(in, out, "erosion", box)) return;
   // A pixel survives when no clear pixel of the image lies within the disk; only `box` can.
   const cv::Rect sources = grow(box, radius_, in.size());
   row_distances(in, sources, false);

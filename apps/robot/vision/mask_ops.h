@@ -51,6 +51,9 @@ class DiskMorphology {
   void close(cv::Mat& mask);
 
  private:
+  // Checks the masks, clears `out` and finds the set pixels' bounds; false when that already
+  // is the answer (no set pixel, or radius 0: `out` is the binarized input).
+  bool prepare(const cv::Mat& in, cv::Mat& out, const char* what, cv::Rect& box);
   // For rows and columns of `rows_cols`: distance_(y, x) = the distance along row y to the
   // nearest pixel of that row (within the rectangle) that is set (`set` true) or clear.
   void row_distances(const cv::Mat& in, const cv::Rect& rows_cols, bool set);

@@ -41,6 +41,8 @@ options:
                          run's batch statistics and updates the running ones, so every
                          run (warm-up included) adapts and the outputs are the last run's
   --steps                list each step with the kernel chosen for it
+  --profile              after the timed runs, time each step over --runs more runs and
+                         list the steps by median time (slowest first) with their share
   -h, --help             show this help
 )";
 
@@ -53,6 +55,7 @@ struct Options {
   int runs = 10;
   omni::SessionOptions session;
   bool list_steps = false;
+  bool profile = false;
   std::string task;
   std::optional<omni::DabnMode> dabn;
 };
@@ -108,6 +111,8 @@ Options parse_args(int argc, char** argv) {
       o.dabn = v == "adapt" ? omni::DabnMode::kAdapt : omni::DabnMode::kFreeze;
     } else if (a == "--steps") {
       o.list_steps = true;
+    } else if (a == "--profile") {
+      o.profile = true;
     } else if (!a.empty() && a[0] == '-') {
       usage_error("unknown option '" + a + "'");
     } else if (o.model.empty()) {
@@ -151,6 +156,33 @@ std::string file_name_for(std::string_view name) {
   }
   if (s.empty() || s == "." || s == "..") s = "_" + s;
   return s;
+}
+
+// Times every step over `runs` runs; lists the steps by median time, slowest first.
+void print_profile(omni::Session& session, int runs) {
+  const std::vector<omni::StepInfo> steps = session.steps();
+  std::vector<std::vector<double>> seconds(steps.size(), std::vector<double>(runs));
+  std::vector<double> one_run(steps.size());
+  for (int r = 0; r < runs; ++r) {
+    session.run_timed(one_run);
+    for (size_t k = 0; k < steps.size(); ++k) seconds[k][r] = one_run[k];
+  }
+  std::vector<double> median(steps.size());
+  for (size_t k = 0; k < steps.size(); ++k) {
+    std::sort(seconds[k].begin(), seconds[k].end());
+    median[k] = seconds[k][seconds[k].size() / 2];
+  }
+  std::vector<size_t> order(steps.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return median[a] > median[b]; });
+  double total = 0;
+  for (double m : median) total += m;
+  std::printf("profile over %d runs (median per step; sum of medians %.3f ms):\n", runs, total * 1e3);
+  std::printf("  %9s %6s  %-40s %s\n", "ms", "share", "step", "kernel");
+  for (size_t k : order) {
+    std::printf("  %9.3f %5.1f%%  %-40s %s\n", median[k] * 1e3, total > 0 ? 100 * median[k] / total : 0.0,
+                steps[k].node.c_str(), steps[k].kernel.c_str());
+  }
 }
 
 int run(const Options& o) {
@@ -234,6 +266,7 @@ int run(const Options& o) {
   std::printf("latency over %d runs: median %.3f ms, min %.3f ms, p99 %.3f ms (warm-up run %.3f ms)\n", o.runs,
               quantile(0.5), times.front(), quantile(0.99), warmup_ms);
   std::printf("arena: %zu bytes (%zu bytes if no buffer were reused)\n", session.arena_bytes(), session.unshared_bytes());
+  if (o.profile) print_profile(session, o.runs);
   return 0;
 }
 

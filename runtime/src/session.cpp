@@ -2,6 +2,7 @@
 // flat list of prepared steps over one arena. Stateful kernels (DABN) get their state
 // writable in run() and the Session's task/DABN calls as ControlCommands between runs.
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -54,6 +55,7 @@ struct Session::Impl {
   std::vector<float> task_embedding;  // the one set_task_embedding() routed; empty: the tables
 
   void plan(const SessionOptions& options);
+  void run_step(const Step& step) const;
   void find_dabn_layers(const std::vector<size_t>& order);
   void require_dabn(const char* call) const {
     check(!dabn.empty(), std::string(call) + ": the model has no DABN layers");
@@ -223,13 +225,26 @@ TensorView Session::output(std::string_view name) const {
   return impl_->view(impl_->find(impl_->graph.outputs, name, "output"));
 }
 
+void Session::Impl::run_step(const Step& step) const {
+  kernels::KernelState* mutable_state = step.kernel->control ? step.state.get() : nullptr;
+  kernels::RunContext ctx{step.inputs, step.outputs, step.state.get(), arena.get() + step.scratch_offset, threads,
+                          mutable_state};
+  step.kernel->run(ctx);
+}
+
 void Session::run() {
-  std::byte* arena = impl_->arena.get();
-  for (const Step& step : impl_->steps) {
-    kernels::KernelState* mutable_state = step.kernel->control ? step.state.get() : nullptr;
-    kernels::RunContext ctx{step.inputs, step.outputs, step.state.get(), arena + step.scratch_offset, impl_->threads,
-                            mutable_state};
-    step.kernel->run(ctx);
+  for (const Step& step : impl_->steps) impl_->run_step(step);
+}
+
+void Session::run_timed(std::span<double> step_seconds) {
+  check(step_seconds.size() == impl_->steps.size(), "run_timed: step_seconds holds " +
+                                                        std::to_string(step_seconds.size()) + " values, the session has " +
+                                                        std::to_string(impl_->steps.size()) + " steps");
+  using clock = std::chrono::steady_clock;
+  for (size_t k = 0; k < impl_->steps.size(); ++k) {
+    const clock::time_point t0 = clock::now();
+    impl_->run_step(impl_->steps[k]);
+    step_seconds[k] = std::chrono::duration<double>(clock::now() - t0).count();
   }
 }
 

@@ -114,5 +114,29 @@ TEST(Session, IsBitwiseIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_EQ(0, std::memcmp(one.data(), run_with(2).data(), one.size() * sizeof(float)));
 }
 
+TEST(Session, RunTimedTimesEveryStepAndComputesWhatRunDoes) {
+  Session s = Session::from_graph(relu_chain(4));
+  const auto in = testing::random_floats(4 * 256, 5);
+  std::copy(in.begin(), in.end(), s.input(0).values<float>().begin());
+  s.run();
+  const auto y = s.output(0).values<const float>();
+  const std::vector<float> expected(y.begin(), y.end());
+  std::fill(s.output(0).values<float>().begin(), s.output(0).values<float>().end(), -1.0f);
+
+  std::vector<double> seconds(s.steps().size(), -1.0);
+  s.run_timed(seconds);
+  EXPECT_TRUE(std::equal(expected.begin(), expected.end(), s.output(0).values<const float>().begin()));
+  for (double t : seconds) EXPECT_GE(t, 0.0);
+
+  std::vector<double> too_few(s.steps().size() - 1);
+  try {
+    s.run_timed(too_few);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("step_seconds holds 3 values, the session has 4 steps"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace omni

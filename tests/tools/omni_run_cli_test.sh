@@ -19,6 +19,9 @@ expect 0 "latency over 5 runs: median" -- "$RUN" "$T/demo.omni" --random-inputs 
 grep -q "'shape': (1, 10)" "$T/out1/probabilities.npy" || fail "probabilities.npy does not have shape (1, 10)"
 expect 0 "arena: [0-9]+ bytes" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --threads 2 --output-dir "$T/out2"
 cmp -s "$T/out1/probabilities.npy" "$T/out2/probabilities.npy" || fail "1 and 2 threads gave different outputs"
+expect 0 "profile over 3 runs \(median per step; sum of medians [0-9.]+ ms\)" -- \
+  "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
+expect 0 "%  Conv '" -- "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
 
 expect 1 "no data for these inputs" -- "$RUN" "$T/demo.omni"
 expect 1 "input 'image' is float32\[1, 3, 32, 32\], but .* holds float32\[1, 10\]" -- \

@@ -141,6 +141,9 @@ class Session {
   TensorView output(std::string_view name) const;
 
   void run();
+  // run(), timing each step: step_seconds[k] = the wall time of steps()[k]. For profiling
+  // (omni-run --profile); step_seconds must hold steps().size() values.
+  void run_timed(std::span<double> step_seconds);
 
   // --- Tasks and DABN (between runs; none of these runs the model) -------------------
   // Selects a trained task by name (the model metadata's "task_names"): writes its index

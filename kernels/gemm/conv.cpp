@@ -223,7 +223,7 @@ void run_conv_gemm(const RunContext& ctx) {
     image_ep.residual = residual ? residual + image * out_image : nullptr;
     // The barrier at the end of this loop also keeps the next image's packing from
     // overwriting panels still in use.
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int64_t t = 0; t < plan.tiles(); ++t) {
       if (fused) {
         const auto [first, end] = plan.tile_b_panels(t);

@@ -13,8 +13,11 @@
 // Blocking and threads. The tiles are cut into blocks of whole B panels (NR tiles), sized so
 // a block's V and M stay near L2 (kBlockBytes); per block, two parallel loops:
 //   1. input transform: tasks (panel, channel) -> V of the block;
-//   2. GEMM + output transform: tasks (chunk of filters, panel), each with its own M area,
+//   2. GEMM + output transform: tasks (panel, chunk of filters), each with its own M area,
 //      do the 36 GEMMs of their chunk x panel, then the output transform and epilogue.
+// Both loops are static and panel-major, so a thread transforms the panels it then
+// multiplies: V stays in its core's cache (writing lines another core holds costs ~10x, and
+// reading them ~2x, on the 2-core machines we measure on).
 // Block, chunk and panel sizes come from the shape and the micro-kernel only, never the
 // thread count, and every output element is one fixed sequence of operations whichever
 // thread runs it: outputs are bitwise identical for any thread count and from run to run.
@@ -343,9 +346,9 @@ void run_winograd(const RunContext& ctx) {
     }
     // 2. GEMMs and output transform; the barrier after it keeps the next block's input
     //    transform from overwriting V in use.
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int64_t task = 0; task < s.chunks * panels; ++task) {
-      const int64_t chunk = task / panels, q = task % panels;
+      const int64_t chunk = task % s.chunks, q = task / s.chunks;
       run_gemm_task(s, ctx, v, m + static_cast<size_t>(task) * s.m_task_floats, block_t0 + q * nr, chunk, q);
     }
   }

@@ -104,7 +104,7 @@ void run_matmul(const RunContext& ctx) {
         plan.pack_b_panel({b + g * s.k * s.n, s.n, 1}, i % b_panels, packed_b_run + static_cast<size_t>(g) * b_floats);
       }
     }
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int64_t i = 0; i < gemms * tiles; ++i) {
       const size_t g = static_cast<size_t>(i / tiles);
       plan.compute_tile(i % tiles, packed_a + g * a_floats, packed_b + static_cast<size_t>(s.b_index[g]) * b_floats,

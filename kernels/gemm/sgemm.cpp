@@ -203,7 +203,7 @@ void sgemm(const SgemmPlan& plan, MatrixView a, const float* a_packed, MatrixVie
 #pragma omp for schedule(static)
       for (int64_t q = 0; q < plan.b_panels(); ++q) plan.pack_b_panel(b, q, b_buffer);
     }
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int64_t t = 0; t < plan.tiles(); ++t) plan.compute_tile(t, pa, pb, c, ldc, epilogue);
   }
 }

@@ -102,7 +102,7 @@ void run_attention(const RunContext& ctx) {
       for (int64_t j = 0; j < s.seq_k; ++j) out[j] = in[j * s.batch * qk_row];
       std::fill(out + s.seq_k, out + s.kt_stride, 0.0f);
     }
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int64_t task = 0; task < heads * st.query_tiles; ++task) {
       const int64_t b = task / st.query_tiles, i0 = task % st.query_tiles * kQueryTile;
       st.ops->query_tile(s, q, kt + b * head_floats, v, y, b / s.heads, b % s.heads, i0,

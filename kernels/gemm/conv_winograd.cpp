@@ -15,9 +15,10 @@
 //   1. input transform: tasks (panel, channel) -> V of the block;
 //   2. GEMM + output transform: tasks (panel, chunk of filters), each with its own M area,
 //      do the 36 GEMMs of their chunk x panel, then the output transform and epilogue.
-// Both loops are static and panel-major, so a thread transforms the panels it then
-// multiplies: V stays in its core's cache (writing lines another core holds costs ~10x, and
-// reading them ~2x, on the 2-core machines we measure on).
+// Both loops are panel-major and cut into contiguous runs of equal cost (balanced_share.h:
+// the last panel may hold a few tiles only) at the same panels, so a thread transforms the
+// panels it then multiplies: V stays in its core's cache (writing lines another core holds
+// costs ~10x, and reading them ~2x, on the 2-core machines we measure on).
 // Block, chunk and panel sizes come from the shape and the micro-kernel only, never the
 // thread count, and every output element is one fixed sequence of operations whichever
 // thread runs it: outputs are bitwise identical for any thread count and from run to run.
@@ -30,10 +31,13 @@
 // Selection (priority above im2col, kWinogradPriority): only where it beats im2col, measured
 // with bench/conv_winograd_bench.cpp; see winograd_wins() below. Everything else (strided,
 // dilated, grouped, non-3x3, few tiles) stays with the im2col / reference kernels.
+#include <omp.h>
+
 #include <algorithm>
 #include <string>
 
 #include "omni/graph/spatial.h"
+#include "omni/kernels/balanced_share.h"
 #include "omni/kernels/cpu_features.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
@@ -335,21 +339,37 @@ void run_winograd(const RunContext& ctx) {
   const double work = static_cast<double>(s.tiles) * s.channels * s.filters * kPoints;
   const int team = work < 64.0 * 64.0 * 64.0 ? 1 : ctx.threads;
 #pragma omp parallel num_threads(team) if (team > 1)
-  for (int64_t block = 0; block < s.blocks; ++block) {
-    const int64_t block_t0 = block * s.block_panels * nr;
-    const int64_t panels = std::min(s.block_panels, gemm::ceil_div(s.tiles - block_t0, nr));
-    // 1. Input transform, (panel, channel) tasks.
-#pragma omp for schedule(static)
-    for (int64_t task = 0; task < panels * s.channels; ++task) {
-      const int64_t q = task / s.channels;
-      run_input_task(s, x, v, block_t0 + q * nr, q, task % s.channels);
-    }
-    // 2. GEMMs and output transform; the barrier after it keeps the next block's input
-    //    transform from overwriting V in use.
-#pragma omp for schedule(static)
-    for (int64_t task = 0; task < s.chunks * panels; ++task) {
-      const int64_t chunk = task % s.chunks, q = task / s.chunks;
-      run_gemm_task(s, ctx, v, m + static_cast<size_t>(task) * s.m_task_floats, block_t0 + q * nr, chunk, q);
+  {
+    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+    for (int64_t block = 0; block < s.blocks; ++block) {
+      const int64_t block_t0 = block * s.block_panels * nr;
+      const int64_t panels = std::min(s.block_panels, gemm::ceil_div(s.tiles - block_t0, nr));
+      // Both loops are cut by one cost per panel (its GEMMs grow with the padded panel width
+      // and the channels, its output transform with its tiles), so a thread's share of the
+      // input transform is the same panels as its share of the GEMMs: V stays local, which
+      // matters more than balancing the (smaller) transform by tiles.
+      auto panel_cost = [&](int64_t q) {
+        return static_cast<double>(nr * s.channels + 8 * std::min(nr, s.tiles - block_t0 - q * nr));
+      };
+      // 1. Input transform, (panel, channel) tasks.
+      const auto [in_begin, in_end] =
+          balanced_share(panels * s.channels, thread, threads, [&](int64_t task) { return panel_cost(task / s.channels); });
+      for (int64_t task = in_begin; task < in_end; ++task) {
+        const int64_t q = task / s.channels;
+        run_input_task(s, x, v, block_t0 + q * nr, q, task % s.channels);
+      }
+#pragma omp barrier
+      // 2. GEMMs and output transform, (panel, chunk) tasks; the barrier after it keeps the
+      //    next block's input transform from overwriting V in use.
+      const auto [gemm_begin, gemm_end] = balanced_share(panels * s.chunks, thread, threads, [&](int64_t task) {
+        const int64_t rows = std::min(s.chunk_rows, s.filters - task % s.chunks * s.chunk_rows);
+        return static_cast<double>(rows) * panel_cost(task / s.chunks);
+      });
+      for (int64_t task = gemm_begin; task < gemm_end; ++task) {
+        const int64_t chunk = task % s.chunks, q = task / s.chunks;
+        run_gemm_task(s, ctx, v, m + static_cast<size_t>(task) * s.m_task_floats, block_t0 + q * nr, chunk, q);
+      }
+#pragma omp barrier
     }
   }
 }

@@ -60,21 +60,31 @@ SgemmPlan::SgemmPlan(const SgemmMicroKernelInfo* kernel, int64_t m, int64_t n, i
   // Start from the micro-kernel's macro tile (no larger than C), then halve it, N first
   // (a column of tiles over all of M keeps its B panels to itself), until there are enough
   // tasks for a few threads to balance (or the tiles are single panels).
+  // Tiles of one dimension are cut evenly (120 + 8 rows would be a task and a crumb), and
+  // their count is made even where it can be: threads take contiguous runs of tiles
+  // (schedule static, which keeps a thread on the rows or columns it packed), so an odd count
+  // leaves one thread a tile more.
   constexpr int64_t kMinTasks = 8;
   const int64_t mr = kernel->mr, nr = kernel->nr;
   auto round_up = [](int64_t x, int64_t to) { return std::max(to, ceil_div(x, to) * to); };
-  mc_ = std::min<int64_t>(kernel->mc, round_up(m, mr));
-  nc_ = std::min<int64_t>(kernel->nc, round_up(n, nr));
-  while (tiles() < kMinTasks) {
-    const bool can_split_n = nc_ > nr, can_split_m = mc_ > mr;
-    if (can_split_n) {
-      nc_ = round_up(nc_ / 2, nr);
-    } else if (can_split_m) {
-      mc_ = round_up(mc_ / 2, mr);
+  auto even_cut = [&](int64_t extent, int64_t largest, int64_t unit) {
+    return round_up(ceil_div(extent, ceil_div(extent, largest)), unit);
+  };
+  mc_ = even_cut(m, std::min<int64_t>(kernel->mc, round_up(m, mr)), mr);
+  nc_ = even_cut(n, std::min<int64_t>(kernel->nc, round_up(n, nr)), nr);
+  auto split = [&] {
+    if (nc_ > nr) {
+      nc_ = even_cut(n, round_up(nc_ / 2, nr), nr);
+    } else if (mc_ > mr) {
+      mc_ = even_cut(m, round_up(mc_ / 2, mr), mr);
     } else {
-      break;
+      return false;
     }
+    return true;
+  };
+  while (tiles() < kMinTasks && split()) {
   }
+  if (tiles() % 2 == 1 && tiles() > 1) split();
 }
 
 size_t SgemmPlan::packed_a_floats() const {

@@ -17,7 +17,7 @@ void run_dropout(const RunContext& ctx) {
 }  // namespace
 
 OMNI_REGISTER_KERNEL(identity_ref,
-                     {.op = "Identity", .name = "ref", .prepare = prepare_stateless, .run = run_copy_input0});
+                     {.op = "Identity", .name = "ref", .prepare = prepare_stateless, .run = run_copy_input0, .output_is_input0 = true});
 OMNI_REGISTER_KERNEL(dropout_ref, {.op = "Dropout", .name = "ref", .prepare = prepare_stateless, .run = run_dropout});
 
 }  // namespace omni::kernels

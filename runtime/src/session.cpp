@@ -24,6 +24,7 @@ struct Step {
   std::vector<kernels::TensorRef> outputs;
   size_t scratch_offset = 0;
   std::string label;
+  bool view = false;  // output 0 is input 0's buffer (Kernel::output_is_input0): nothing to run
 };
 
 // One DABN layer: its step, its number of tasks, how many floats its saved state takes.
@@ -76,8 +77,31 @@ void Session::Impl::plan(const SessionOptions& options) {
   threads = options.threads;
   const std::vector<size_t> order = graph::topological_order(graph);
 
-  // Time t = 0 is the caller writing the inputs; node order[k] runs at t = k + 1; outputs are
-  // read at t = order.size() + 1.
+  // Choose and prepare kernels.
+  steps.resize(order.size());
+  for (size_t k = 0; k < order.size(); ++k) {
+    const graph::Node& node = graph.nodes[order[k]];
+    kernels::PrepareContext ctx(graph, node);
+    auto& registry = kernels::KernelRegistry::global();
+    const kernels::Kernel* kernel =
+        options.kernels == KernelChoice::kReference ? registry.reference(node.op) : registry.select(ctx);
+    check(kernel != nullptr, node.label() + ": no kernel implements this node");
+    Step& step = steps[k];
+    step.kernel = kernel;
+    step.state = kernel->prepare(ctx);
+    step.label = node.label();
+    // Graph outputs keep buffers of their own: the caller may write the next inputs, or
+    // write into an output, while still reading the others.
+    const bool is_graph_output =
+        std::find(graph.outputs.begin(), graph.outputs.end(), node.outputs[0]) != graph.outputs.end();
+    step.view = kernel->output_is_input0 && node.has_input(0) && !is_graph_output &&
+                graph.value(node.inputs[0]).dtype == graph.value(node.outputs[0]).dtype &&
+                graph::numel(graph.value(node.inputs[0]).shape) == graph::numel(graph.value(node.outputs[0]).shape);
+  }
+
+  // Buffers. Time t = 0 is the caller writing the inputs; node order[k] runs at t = k + 1;
+  // outputs are read at t = order.size() + 1. A view step's output is its input's buffer
+  // (then that buffer lives as long as either is read).
   const size_t end_time = order.size() + 1;
   constexpr size_t kUnplanned = static_cast<size_t>(-1);
   std::vector<size_t> request_of(graph.values.size(), kUnplanned);
@@ -98,29 +122,23 @@ void Session::Impl::plan(const SessionOptions& options) {
       size_t& last = requests[request_of[id]].last_step;
       last = std::max(last, k + 1);
     }
-    for (graph::ValueId id : node.outputs) request(id, k + 1);
+    for (graph::ValueId id : node.outputs) {
+      if (steps[k].view && id == node.outputs[0]) {
+        request_of[id] = request_of[node.inputs[0]];  // kUnplanned for a view of a constant
+      } else {
+        request(id, k + 1);
+      }
+    }
   }
   for (graph::ValueId id : graph.outputs) {
     if (request_of[id] != kUnplanned) requests[request_of[id]].last_step = end_time;
   }
-
-  // Choose and prepare kernels; their scratch buffers live for their own step only.
-  steps.resize(order.size());
+  // Scratch buffers live for their own step only.
   std::vector<size_t> scratch_request(order.size(), kUnplanned);
   for (size_t k = 0; k < order.size(); ++k) {
-    const graph::Node& node = graph.nodes[order[k]];
-    kernels::PrepareContext ctx(graph, node);
-    auto& registry = kernels::KernelRegistry::global();
-    const kernels::Kernel* kernel =
-        options.kernels == KernelChoice::kReference ? registry.reference(node.op) : registry.select(ctx);
-    check(kernel != nullptr, node.label() + ": no kernel implements this node");
-    Step& step = steps[k];
-    step.kernel = kernel;
-    step.state = kernel->prepare(ctx);
-    step.label = node.label();
-    if (step.state->scratch_bytes) {
+    if (steps[k].state->scratch_bytes && !steps[k].view) {
       scratch_request[k] = requests.size();
-      requests.push_back({step.state->scratch_bytes, k + 1, k + 1});
+      requests.push_back({steps[k].state->scratch_bytes, k + 1, k + 1});
     }
   }
 
@@ -139,6 +157,10 @@ void Session::Impl::plan(const SessionOptions& options) {
     } else if (request_of[id] != kUnplanned) {
       value_data[id] = arena.get() + memory.offsets[request_of[id]];
     }
+  }
+  for (size_t k = 0; k < order.size(); ++k) {  // in run order, so views of views resolve
+    const graph::Node& node = graph.nodes[order[k]];
+    if (steps[k].view) value_data[node.outputs[0]] = value_data[node.inputs[0]];
   }
   auto ref = [&](graph::ValueId id) {
     kernels::TensorRef r;
@@ -233,7 +255,9 @@ void Session::Impl::run_step(const Step& step) const {
 }
 
 void Session::run() {
-  for (const Step& step : impl_->steps) impl_->run_step(step);
+  for (const Step& step : impl_->steps) {
+    if (!step.view) impl_->run_step(step);
+  }
 }
 
 void Session::run_timed(std::span<double> step_seconds) {
@@ -243,7 +267,7 @@ void Session::run_timed(std::span<double> step_seconds) {
   using clock = std::chrono::steady_clock;
   for (size_t k = 0; k < impl_->steps.size(); ++k) {
     const clock::time_point t0 = clock::now();
-    impl_->run_step(impl_->steps[k]);
+    if (!impl_->steps[k].view) impl_->run_step(impl_->steps[k]);
     step_seconds[k] = std::chrono::duration<double>(clock::now() - t0).count();
   }
 }
@@ -335,7 +359,9 @@ const graph::Metadata& Session::metadata() const { return impl_->graph.metadata;
 
 std::vector<StepInfo> Session::steps() const {
   std::vector<StepInfo> out;
-  for (const Step& s : impl_->steps) out.push_back({s.label, std::string(s.kernel->name)});
+  for (const Step& s : impl_->steps) {
+    out.push_back({s.label, std::string(s.kernel->name) + (s.view ? " (a view of its input: no copy)" : "")});
+  }
   return out;
 }
 

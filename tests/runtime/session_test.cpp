@@ -82,6 +82,50 @@ TEST(Session, OutputThatIsAConstantOrAnInputIsReadable) {
   EXPECT_EQ(s.output("k").values<const float>()[0], 5.0f);
 }
 
+// x [4, 256] -> Relu -> Reshape [1024] -> Flatten -> Relu -> Reshape [4, 256] = y, with the
+// shapes as constants.
+Graph relu_reshape_chain() {
+  Graph g;
+  const ValueId x = g.add_input("x", DType::kFloat32, {4, 256});
+  const ValueId flat_shape = g.add_constant<int64_t>("flat_shape", {1}, std::vector<int64_t>{1024});
+  const ValueId back_shape = g.add_constant<int64_t>("back_shape", {2}, std::vector<int64_t>{4, 256});
+  const ValueId a = g.add_value("a", DType::kFloat32, {});
+  const ValueId b = g.add_value("b", DType::kFloat32, {});
+  const ValueId c = g.add_value("c", DType::kFloat32, {});
+  const ValueId d = g.add_value("d", DType::kFloat32, {});
+  const ValueId y = g.add_value("y", DType::kFloat32, {});
+  g.add_node("Relu", {x}, {a});
+  g.add_node("Reshape", {a, flat_shape}, {b});
+  g.add_node("Flatten", {b}, {c});
+  g.add_node("Neg", {c}, {d});
+  g.add_node("Reshape", {d, back_shape}, {y});
+  g.outputs = {y};
+  return g;
+}
+
+TEST(Session, ReshapesAreViewsExceptForGraphOutputs) {
+  Session s = Session::from_graph(relu_reshape_chain());
+  const auto in = testing::random_floats(4 * 256, 9);
+  std::copy(in.begin(), in.end(), s.input(0).values<float>().begin());
+  s.run();
+  const auto y = s.output("y").values<const float>();
+  for (size_t i = 0; i < y.size(); ++i) ASSERT_EQ(y[i], -std::max(0.0f, in[i])) << i;
+  // x, a (which b and c view), d and y: four 4 KiB buffers, not six.
+  EXPECT_EQ(s.unshared_bytes(), 4u * 4096u);
+  const std::vector<StepInfo> steps = s.steps();
+  ASSERT_EQ(steps.size(), 5u);
+  EXPECT_NE(steps[1].kernel.find("a view of its input"), std::string::npos) << steps[1].kernel;
+  EXPECT_NE(steps[2].kernel.find("a view of its input"), std::string::npos) << steps[2].kernel;
+  EXPECT_EQ(steps[4].kernel, "ref");  // y is a graph output: copied into its own buffer
+  // The same as the reference kernels give.
+  SessionOptions reference;
+  reference.kernels = KernelChoice::kReference;
+  Session r = Session::from_graph(relu_reshape_chain(), reference);
+  std::copy(in.begin(), in.end(), r.input(0).values<float>().begin());
+  r.run();
+  EXPECT_TRUE(std::equal(y.begin(), y.end(), r.output("y").values<const float>().begin()));
+}
+
 TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
   Graph g = relu_chain(2);
   g.metadata["producer"] = std::string("session_test");

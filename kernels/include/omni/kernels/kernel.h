@@ -98,6 +98,10 @@ struct Kernel {
   RunFn run = nullptr;
   SupportsFn supports = nullptr;
   ControlFn control = nullptr;  // set: the kernel is stateful (see the top of this file)
+  // Output 0 is input 0's bytes as they are (Reshape and kin): a Session makes the output a
+  // view of the input's buffer and never calls run(), which copies (for callers without a
+  // planner, and for kernel tests).
+  bool output_is_input0 = false;
 };
 
 // The reference kernels' priority: every optimized kernel outranks it.

@@ -6,6 +6,15 @@
 // before it uses them. Bias, residual and ReLU are the GEMM's epilogue, applied to each tile
 // at its last K block, so the output is written once.
 //
+// Pixel rows. The NR-wide panels hold pixels, so a map of few pixels pads them (ResNet18's
+// 7x7 layers: 49 pixels in two 32-wide panels, 77% full). Where that costs more than the
+// other way round, the GEMM is the transpose,
+//   Y^T[pixels, filters] = cols^T[pixels, K] * W^T[K, filters]
+// with W^T packed into B panels at load, cols^T packed into A panels (MR pixels wide: 49 in
+// 8-row panels is 88% full) and the bias as the epilogue's per-column shift, into C^T in the
+// scratch; one pass then adds the residual, applies ReLU and writes Y. Every element is the
+// same chain of FMAs either way (k ascending from zero), so the two agree bitwise.
+//
 // Supports float32 1-D and 2-D convs with group == 1 and constant weights, on an ISA with an
 // SGEMM micro-kernel; everything else falls back to the reference kernels.
 #include <algorithm>
@@ -33,6 +42,8 @@ struct ConvGemmState : KernelState {
   int64_t source_h = 0, source_w = 0;
   size_t packed_floats = 0;
   bool pointwise = false;
+  bool pixel_rows = false;   // the plan is the transposed GEMM (see the top of the file)
+  size_t transposed_floats = 0;  // C^T [pixels, filters] in the scratch, for pixel rows
   bool has_bias = false, has_residual = false, relu = false;
 };
 
@@ -45,7 +56,7 @@ std::vector<WindowAxis> conv_axes(const PrepareContext& ctx) {
 }
 
 using PackPanelFn = void (*)(const ConvGemmState&, const float*, int64_t, float*);
-PackPanelFn im2col_packer(int nr, int64_t stride);
+PackPanelFn im2col_packer(int width, int64_t stride);
 
 bool supports_conv_gemm(const PrepareContext& ctx, Isa isa) {
   if (active_isa() != isa || !gemm::sgemm_microkernel(isa) || !im2col_packer(gemm::sgemm_microkernel(isa)->nr, 1)) {
@@ -73,6 +84,18 @@ template <Isa kIsa> bool supports_pointwise(const PrepareContext& ctx) {
 }
 template <Isa kIsa> bool supports_im2col(const PrepareContext& ctx) { return supports_conv_gemm(ctx, kIsa); }
 
+// Estimated cycles of the GEMM with `rows` on the micro-kernel's MR side and `cols` on its NR
+// side: the padded tile work over a K of `depth`, at NR lanes of FMA per cycle (two FMAs a
+// cycle of NR / 2 lanes), in the micro-kernel's time per row. Pixel rows add the pass that
+// transposes C^T into Y, ~2 cycles an element: it decides where K is small (1x1 convs).
+double gemm_cycles(const gemm::SgemmMicroKernelInfo& uk, int64_t rows, int64_t cols, int64_t depth) {
+  return static_cast<double>(gemm::ceil_div(rows, uk.mr) * uk.mr) * uk.row_cost *
+         static_cast<double>(gemm::ceil_div(cols, uk.nr) * uk.nr) * static_cast<double>(depth) / uk.nr;
+}
+double pixel_rows_cycles(const gemm::SgemmMicroKernelInfo& uk, int64_t pixels, int64_t filters, int64_t depth) {
+  return gemm_cycles(uk, pixels, filters, depth) + 2.0 * static_cast<double>(pixels * filters);
+}
+
 template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
   auto s = std::make_unique<ConvGemmState>();
   const graph::Shape& x = ctx.input(0).shape;
@@ -92,13 +115,27 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const Prepare
   s->source_w = s->aw.input + s->aw.pad_begin + s->aw.pad_end;
 
   const int64_t k = s->channels * s->ah.kernel * s->aw.kernel;
-  s->plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, s->filters), s->filters, s->ah.output * s->aw.output, k);
+  const int64_t pixels = s->ah.output * s->aw.output;
+  const gemm::SgemmMicroKernelInfo* by_filters = gemm::sgemm_microkernel(kIsa, s->filters);
+  const gemm::SgemmMicroKernelInfo* by_pixels = gemm::sgemm_microkernel(kIsa, pixels);
+  s->pixel_rows = !s->pointwise && im2col_packer(by_pixels->mr, s->aw.stride) &&
+                  pixel_rows_cycles(*by_pixels, pixels, s->filters, k) < gemm_cycles(*by_filters, s->filters, pixels, k);
   // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
-  s->packed_w = gemm::AlignedFloats(s->plan.packed_a_floats());
-  s->plan.pack_a({ctx.input(1).constant->as<float>(), k, 1}, s->packed_w.data());
-  s->packed_floats = s->plan.packed_b_floats();
+  const gemm::MatrixView weights = {ctx.input(1).constant->as<float>(), k, 1};
+  if (s->pixel_rows) {
+    s->plan = SgemmPlan(by_pixels, pixels, s->filters, k);
+    s->packed_w = gemm::AlignedFloats(s->plan.packed_b_floats());
+    s->plan.pack_b({weights.data, weights.col_stride, weights.row_stride}, s->packed_w.data());  // W^T
+    s->packed_floats = s->plan.packed_a_floats();
+    s->transposed_floats = static_cast<size_t>(gemm::ceil_div(pixels * s->filters, 16) * 16);
+  } else {
+    s->plan = SgemmPlan(by_filters, s->filters, pixels, k);
+    s->packed_w = gemm::AlignedFloats(s->plan.packed_a_floats());
+    s->plan.pack_a(weights, s->packed_w.data());
+    s->packed_floats = s->plan.packed_b_floats();
+  }
   const size_t copy_floats = s->padded_copy ? static_cast<size_t>(s->channels * s->source_h * s->source_w) : 0;
-  s->scratch_bytes = (s->packed_floats + copy_floats) * sizeof(float);
+  s->scratch_bytes = (s->packed_floats + s->transposed_floats + copy_floats) * sizeof(float);
   return s;
 }
 
@@ -116,8 +153,9 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
   std::fill(out + (s.ah.pad_begin + s.ah.input) * s.source_w, out + s.source_h * s.source_w, 0.0f);
 }
 
-// Panel q of the im2col matrix of one image, packed: row k = (c, kh, kw) holds, for each of
-// the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h][ow * stride_w +
+// Panel q of the im2col matrix of one image, packed (as a B panel, NR pixels wide; for pixel
+// rows as an A panel of cols^T, MR pixels wide: the same layout): row k = (c, kh, kw) holds,
+// for each of the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h][ow * stride_w +
 // kw * dil_w] of the padded source, so every read is in bounds. The panel's pixels are a few
 // runs along output rows; a run reads one source row at a step of stride_w, the same run for
 // every k, moved by the tap's offset. Columns past the end of N are zero (their columns of C
@@ -128,7 +166,8 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
   const WindowAxis& aw = s.aw;
   const int64_t stride = kStride ? kStride : aw.stride;
   const int64_t col0 = q * NR;
-  const int64_t cols = std::min<int64_t>(NR, s.plan.n() - col0);
+  const int64_t cols = std::min<int64_t>(NR, (s.pixel_rows ? s.plan.m() : s.plan.n()) - col0);
+  auto block_offset = [&](int64_t kb) { return s.pixel_rows ? s.plan.a_block_offset(q, kb) : s.plan.b_block_offset(q, kb); };
   struct Run {
     int64_t dst, src, length;
   };
@@ -143,12 +182,12 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
   }
   const int64_t kc = s.plan.kernel().kc;
   int64_t kk = 0;  // the row k, and where it goes in its K block
-  float* dst = packed + s.plan.b_block_offset(q, 0);
+  float* dst = packed + block_offset(0);
   for (int64_t c = 0; c < s.channels; ++c) {
     const float* plane = source + c * s.source_h * s.source_w;
     for (int64_t kh = 0; kh < ah.kernel; ++kh) {
       for (int64_t kw = 0; kw < aw.kernel; ++kw, dst += NR) {
-        if (kk > 0 && kk % kc == 0) dst = packed + s.plan.b_block_offset(q, kk / kc);
+        if (kk > 0 && kk % kc == 0) dst = packed + block_offset(kk / kc);
         ++kk;
         const float* tap = plane + kh * ah.dilation * s.source_w + kw * aw.dilation;
         if (num_runs == 1 && cols == NR && kStride == 1) {  // the common case: a fixed-size copy
@@ -171,12 +210,28 @@ template <int NR> PackPanelFn im2col_packer_for_stride(int64_t stride) {
   return stride == 1 ? pack_im2col_panel<NR, 1> : stride == 2 ? pack_im2col_panel<NR, 2> : pack_im2col_panel<NR, 0>;
 }
 
-PackPanelFn im2col_packer(int nr, int64_t stride) {
-  switch (nr) {
+PackPanelFn im2col_packer(int width, int64_t stride) {
+  switch (width) {
+    case 6: return im2col_packer_for_stride<6>(stride);
     case 8: return im2col_packer_for_stride<8>(stride);
+    case 12: return im2col_packer_for_stride<12>(stride);
     case 16: return im2col_packer_for_stride<16>(stride);
     case 32: return im2col_packer_for_stride<32>(stride);
     default: return nullptr;
+  }
+}
+
+// Y[f][p] = act(C^T[p][f] + R[f][p]) for filters [f0, f1) of one image (pixel rows).
+void transpose_out(const ConvGemmState& s, const float* ct, const float* residual, float* y, int64_t f0, int64_t f1) {
+  const int64_t pixels = s.plan.m(), filters = s.plan.n();
+  for (int64_t f = f0; f < f1; ++f) {
+    float* out = y + f * pixels;
+    const float* res = residual ? residual + f * pixels : nullptr;
+    for (int64_t p = 0; p < pixels; ++p) {
+      float v = ct[p * filters + f];
+      if (res) v += res[p];
+      out[p] = s.relu ? std::max(v, 0.0f) : v;
+    }
   }
 }
 
@@ -187,18 +242,25 @@ void run_conv_gemm(const RunContext& ctx) {
   const float* residual = s.has_residual ? ctx.inputs[3].as<const float>() : nullptr;
   float* y = ctx.outputs[0].as<float>();
   float* packed_cols = static_cast<float*>(ctx.scratch);
-  float* padded = packed_cols + s.packed_floats;
+  float* transposed = packed_cols + s.packed_floats;
+  float* padded = transposed + s.transposed_floats;
   const int64_t in_image = s.channels * s.ah.input * s.aw.input;
   const int64_t out_image = plan.m() * plan.n();
-  const PackPanelFn pack_panel = im2col_packer(plan.kernel().nr, s.aw.stride);
+  const PackPanelFn pack_panel = im2col_packer(s.pixel_rows ? plan.kernel().mr : plan.kernel().nr, s.aw.stride);
 
   gemm::SgemmEpilogue ep;
-  ep.row_shift = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
-  ep.ld_residual = plan.n();
-  ep.relu = s.relu;
+  const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
+  if (s.pixel_rows) {
+    ep.col_shift = bias;  // residual and ReLU come in transpose_out
+  } else {
+    ep.row_shift = bias;
+    ep.ld_residual = plan.n();
+    ep.relu = s.relu;
+  }
   // With one row of macro tiles, every tile has B panels of its own: it packs them itself,
   // just before using them (still in its core's cache, and no barrier between).
-  const bool fused = plan.m_blocks() == 1;
+  const bool fused = !s.pixel_rows && plan.m_blocks() == 1;
+  const int64_t panels = s.pixel_rows ? plan.a_panels() : plan.b_panels();
   const int team = plan.small() ? 1 : ctx.threads;
 #pragma omp parallel num_threads(team) if (team > 1)
   for (int64_t image = 0; image < s.batch; ++image) {
@@ -217,10 +279,20 @@ void run_conv_gemm(const RunContext& ctx) {
     };
     if (!fused) {
 #pragma omp for schedule(static)
-      for (int64_t q = 0; q < plan.b_panels(); ++q) pack(q);
+      for (int64_t q = 0; q < panels; ++q) pack(q);
+    }
+    const float* image_residual = residual ? residual + image * out_image : nullptr;
+    float* y_image = y + image * out_image;
+    if (s.pixel_rows) {
+#pragma omp for schedule(static)
+      for (int64_t t = 0; t < plan.tiles(); ++t) plan.compute_tile(t, packed_cols, s.packed_w.data(), transposed, plan.n(), ep);
+      // The barrier above: C^T is whole. The one after: the next image may reuse C^T.
+#pragma omp for schedule(static)
+      for (int64_t f = 0; f < plan.n(); f += 16) transpose_out(s, transposed, image_residual, y_image, f, std::min(plan.n(), f + 16));
+      continue;
     }
     gemm::SgemmEpilogue image_ep = ep;
-    image_ep.residual = residual ? residual + image * out_image : nullptr;
+    image_ep.residual = image_residual;
     // The barrier at the end of this loop also keeps the next image's packing from
     // overwriting panels still in use.
 #pragma omp for schedule(static)
@@ -229,7 +301,7 @@ void run_conv_gemm(const RunContext& ctx) {
         const auto [first, end] = plan.tile_b_panels(t);
         for (int64_t q = first; q < end; ++q) pack(q);
       }
-      plan.compute_tile(t, s.packed_w.data(), packed_cols, y + image * out_image, plan.n(), image_ep);
+      plan.compute_tile(t, s.packed_w.data(), packed_cols, y_image, plan.n(), image_ep);
     }
   }
 }

@@ -93,6 +93,18 @@ TEST(ConvOptimized, ResNetLayerKinds) {
               6);
 }
 
+TEST(ConvOptimized, SmallMapsWithManyFiltersRunAsPixelRows) {
+  // Few pixels, many filters: the transposed GEMM (pixel rows, conv.cpp), with its bias,
+  // residual, ReLU, strides, several K blocks, batches and pixel counts that fill no panel.
+  expect_case({.c = 64, .h = 7, .w = 7, .m = 64, .residual = true, .relu = true}, 31);
+  expect_case({.c = 48, .h = 6, .w = 6, .m = 128, .bias = false, .relu = true}, 32);
+  expect_case({.n = 2, .c = 64, .h = 14, .w = 14, .m = 64, .stride_h = 2, .stride_w = 2, .residual = true}, 33);
+  expect_case({.c = 64, .h = 3, .w = 9, .m = 72, .relu = true}, 34);
+  expect_case({.c = 300, .h = 13, .w = 13, .m = 48, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
+               .pad_left = 0, .pad_bottom = 0, .pad_right = 0},
+              35);
+}
+
 TEST(ConvOptimized, OddChannelsAndSpatialTails) {
   uint32_t seed = 100;
   for (int64_t m : {1, 7, 13, 17, 33})

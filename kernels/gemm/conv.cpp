@@ -158,7 +158,8 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
 // for each of the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h][ow * stride_w +
 // kw * dil_w] of the padded source, so every read is in bounds. The panel's pixels are a few
 // runs along output rows; a run reads one source row at a step of stride_w, the same run for
-// every k, moved by the tap's offset. Columns past the end of N are zero (their columns of C
+// every k, moved by the tap's offset (in narrow panels, one offset per pixel). Columns past
+// the end of N are zero (their columns of C
 // are never stored; zeros keep stale scratch, NaN or denormal, out of the arithmetic).
 template <int NR, int kStride>  // kStride: stride_w when 1 or 2 (vectorizable copies), else 0
 void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, float* packed) {
@@ -180,6 +181,12 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
     runs[num_runs++] = {i, oh * ah.stride * s.source_w + ow * stride, length};
     i += length;
   }
+  // The same pixels as one source offset each, for narrow panels (a few pixels of one or two
+  // rows: short runs cost more in loop control than in copying).
+  int64_t offsets[NR] = {};
+  for (int r = 0; r < num_runs; ++r) {
+    for (int64_t i = 0; i < runs[r].length; ++i) offsets[runs[r].dst + i] = runs[r].src + i * stride;
+  }
   const int64_t kc = s.plan.kernel().kc;
   int64_t kk = 0;  // the row k, and where it goes in its K block
   float* dst = packed + block_offset(0);
@@ -190,6 +197,15 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
         if (kk > 0 && kk % kc == 0) dst = packed + block_offset(kk / kc);
         ++kk;
         const float* tap = plane + kh * ah.dilation * s.source_w + kw * aw.dilation;
+        if constexpr (NR <= 16) {  // narrow panels (pixel rows): a gather of fixed length
+          if (cols == NR) {
+            for (int i = 0; i < NR; ++i) dst[i] = tap[offsets[i]];
+          } else {
+            for (int64_t i = 0; i < cols; ++i) dst[i] = tap[offsets[i]];
+            for (int64_t i = cols; i < NR; ++i) dst[i] = 0.0f;
+          }
+          continue;
+        }
         if (num_runs == 1 && cols == NR && kStride == 1) {  // the common case: a fixed-size copy
           const float* src = tap + runs[0].src;
           for (int i = 0; i < NR; ++i) dst[i] = src[i];

@@ -35,6 +35,11 @@ struct StridedCopy {
 
 namespace detail {
 
+template <size_t kBytes>
+inline void copy_strided(const std::byte* src, ptrdiff_t src_step, std::byte* dst, ptrdiff_t dst_step, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) std::memcpy(dst + i * dst_step, src + i * src_step, kBytes);
+}
+
 inline void copy_box(const StridedCopy& c, size_t dim, const std::byte* src, std::byte* dst) {
   const int64_t extent = c.shape[dim];
   const auto eb = static_cast<ptrdiff_t>(c.elem_bytes);
@@ -45,7 +50,14 @@ inline void copy_box(const StridedCopy& c, size_t dim, const std::byte* src, std
   } else if (c.src_strides[dim] == 1 && c.dst_strides[dim] == 1) {
     std::memcpy(dst, src, static_cast<size_t>(extent) * c.elem_bytes);
   } else {
-    for (int64_t i = 0; i < extent; ++i) std::memcpy(dst + i * dst_step, src + i * src_step, c.elem_bytes);
+    switch (c.elem_bytes) {  // a fixed size per element: a move, not a call
+      case 1: copy_strided<1>(src, src_step, dst, dst_step, extent); break;
+      case 2: copy_strided<2>(src, src_step, dst, dst_step, extent); break;
+      case 4: copy_strided<4>(src, src_step, dst, dst_step, extent); break;
+      case 8: copy_strided<8>(src, src_step, dst, dst_step, extent); break;
+      default:
+        for (int64_t i = 0; i < extent; ++i) std::memcpy(dst + i * dst_step, src + i * src_step, c.elem_bytes);
+    }
   }
 }
 

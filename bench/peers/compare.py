@@ -61,6 +61,14 @@ class Bench:
         return [f"{k}={os.path.join(self.a.models_dir, v)}" for k, v in m["inputs"].items()]
 
     def command(self, peer, model, threads, runs, output_dir):
+        # Every peer on the same cores, 0 ... threads - 1: the cores of a shared machine differ
+        # (one ran resnet18 ~20% slower than the other here), and a one-thread peer left to
+        # the scheduler lands on either.
+        if shutil.which("taskset") and threads <= (os.cpu_count() or 1):
+            return ["taskset", "-c", f"0-{threads - 1}", *self.peer_command(peer, model, threads, runs, output_dir)]
+        return self.peer_command(peer, model, threads, runs, output_dir)
+
+    def peer_command(self, peer, model, threads, runs, output_dir):
         md = self.a.models_dir
         flags = []
         for spec in self.input_flags(model):
@@ -283,7 +291,7 @@ def render(results, peers):
           f"{results['machine']['loadavg_start']:.1f} at start, {results['machine']['loadavg_end']:.1f} at end; "
           f"OpenMP environment: {env}. Median of {st['rounds']} "
           f"alternating rounds, each the median of {st['runs']} runs"
-          f"{torch_note}.\n\n"
+          f"{torch_note}; every peer pinned to cores 0 ... threads - 1 (taskset) where it can be.\n\n"
           f"### Latency (median ms)\n\n{timing}\n\n### Best run (min ms over all rounds; less sensitive to a busy machine)\n\n"
           f"{best}\n\n### Memory\n\n{mem}\n\n### Correctness\n\n{chk}\n")
     return md

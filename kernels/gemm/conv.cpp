@@ -119,7 +119,8 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const Prepare
   const gemm::SgemmMicroKernelInfo* by_filters = gemm::sgemm_microkernel(kIsa, s->filters);
   const gemm::SgemmMicroKernelInfo* by_pixels = gemm::sgemm_microkernel(kIsa, pixels);
   s->pixel_rows = !s->pointwise && im2col_packer(by_pixels->mr, s->aw.stride) &&
-                  pixel_rows_cycles(*by_pixels, pixels, s->filters, k) < gemm_cycles(*by_filters, s->filters, pixels, k);
+                  pixel_rows_cycles(*by_pixels, pixels, s->filters, k) <
+                      gemm_cycles(*by_filters, s->filters, pixels, k);
   // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
   const gemm::MatrixView weights = {ctx.input(1).constant->as<float>(), k, 1};
   if (s->pixel_rows) {
@@ -155,12 +156,12 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
 
 // Panel q of the im2col matrix of one image, packed (as a B panel, NR pixels wide; for pixel
 // rows as an A panel of cols^T, MR pixels wide: the same layout): row k = (c, kh, kw) holds,
-// for each of the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h][ow * stride_w +
-// kw * dil_w] of the padded source, so every read is in bounds. The panel's pixels are a few
-// runs along output rows; a run reads one source row at a step of stride_w, the same run for
-// every k, moved by the tap's offset (in narrow panels, one offset per pixel). Columns past
-// the end of N are zero (their columns of C
-// are never stored; zeros keep stale scratch, NaN or denormal, out of the arithmetic).
+// for each of the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h]
+// [ow * stride_w + kw * dil_w] of the padded source, so every read is in bounds. The panel's
+// pixels are a few runs along output rows; a run reads one source row at a step of stride_w,
+// the same run for every k, moved by the tap's offset (in narrow panels, one offset per
+// pixel). Columns past the end of N are zero (their columns of C are never stored; zeros
+// keep stale scratch, NaN or denormal, out of the arithmetic).
 template <int NR, int kStride>  // kStride: stride_w when 1 or 2 (vectorizable copies), else 0
 void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, float* packed) {
   const WindowAxis& ah = s.ah;
@@ -168,7 +169,9 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
   const int64_t stride = kStride ? kStride : aw.stride;
   const int64_t col0 = q * NR;
   const int64_t cols = std::min<int64_t>(NR, (s.pixel_rows ? s.plan.m() : s.plan.n()) - col0);
-  auto block_offset = [&](int64_t kb) { return s.pixel_rows ? s.plan.a_block_offset(q, kb) : s.plan.b_block_offset(q, kb); };
+  auto block_offset = [&](int64_t kb) {
+    return s.pixel_rows ? s.plan.a_block_offset(q, kb) : s.plan.b_block_offset(q, kb);
+  };
   struct Run {
     int64_t dst, src, length;
   };
@@ -301,10 +304,14 @@ void run_conv_gemm(const RunContext& ctx) {
     float* y_image = y + image * out_image;
     if (s.pixel_rows) {
 #pragma omp for schedule(static)
-      for (int64_t t = 0; t < plan.tiles(); ++t) plan.compute_tile(t, packed_cols, s.packed_w.data(), transposed, plan.n(), ep);
+      for (int64_t t = 0; t < plan.tiles(); ++t) {
+        plan.compute_tile(t, packed_cols, s.packed_w.data(), transposed, plan.n(), ep);
+      }
       // The barrier above: C^T is whole. The one after: the next image may reuse C^T.
 #pragma omp for schedule(static)
-      for (int64_t f = 0; f < plan.n(); f += 16) transpose_out(s, transposed, image_residual, y_image, f, std::min(plan.n(), f + 16));
+      for (int64_t f = 0; f < plan.n(); f += 16) {
+        transpose_out(s, transposed, image_residual, y_image, f, std::min(plan.n(), f + 16));
+      }
       continue;
     }
     gemm::SgemmEpilogue image_ep = ep;

@@ -344,16 +344,15 @@ void run_winograd(const RunContext& ctx) {
     for (int64_t block = 0; block < s.blocks; ++block) {
       const int64_t block_t0 = block * s.block_panels * nr;
       const int64_t panels = std::min(s.block_panels, gemm::ceil_div(s.tiles - block_t0, nr));
-      // Both loops are cut by one cost per panel (its GEMMs grow with the padded panel width
-      // and the channels, its output transform with its tiles), so a thread's share of the
-      // input transform is the same panels as its share of the GEMMs: V stays local, which
-      // matters more than balancing the (smaller) transform by tiles.
+      // One cost per panel for both loops (its GEMMs grow with the padded panel width and the
+      // channels, its output transform with its tiles), so that they cut at the same panels:
+      // keeping V local matters more than balancing the (smaller) input transform by tiles.
       auto panel_cost = [&](int64_t q) {
         return static_cast<double>(nr * s.channels + 8 * std::min(nr, s.tiles - block_t0 - q * nr));
       };
       // 1. Input transform, (panel, channel) tasks.
-      const auto [in_begin, in_end] =
-          balanced_share(panels * s.channels, thread, threads, [&](int64_t task) { return panel_cost(task / s.channels); });
+      const auto [in_begin, in_end] = balanced_share(panels * s.channels, thread, threads,
+                                                     [&](int64_t task) { return panel_cost(task / s.channels); });
       for (int64_t task = in_begin; task < in_end; ++task) {
         const int64_t q = task / s.channels;
         run_input_task(s, x, v, block_t0 + q * nr, q, task % s.channels);

@@ -59,11 +59,10 @@ SgemmPlan::SgemmPlan(const SgemmMicroKernelInfo* kernel, int64_t m, int64_t n, i
     : kernel_(kernel), m_(m), n_(n), k_(k) {
   // Start from the micro-kernel's macro tile (no larger than C), then halve it, N first
   // (a column of tiles over all of M keeps its B panels to itself), until there are enough
-  // tasks for a few threads to balance (or the tiles are single panels).
-  // Tiles of one dimension are cut evenly (120 + 8 rows would be a task and a crumb), and
-  // their count is made even where it can be: threads take contiguous runs of tiles
-  // (schedule static, which keeps a thread on the rows or columns it packed), so an odd count
-  // leaves one thread a tile more.
+  // tasks for a few threads to balance (or the tiles are single panels). Each dimension is
+  // cut evenly (120 + 8 rows would be a task and a crumb), and into an even count of tiles
+  // where it can be: threads take contiguous runs of tiles (schedule static, which keeps a
+  // thread on the rows or columns it packed), and an odd count leaves one a tile more.
   constexpr int64_t kMinTasks = 8;
   const int64_t mr = kernel->mr, nr = kernel->nr;
   auto round_up = [](int64_t x, int64_t to) { return std::max(to, ceil_div(x, to) * to); };

@@ -93,6 +93,7 @@ void Session::Impl::plan(const SessionOptions& options) {
     // Graph outputs keep buffers of their own: the caller may write the next inputs, or
     // write into an output, while still reading the others.
     const bool is_graph_output =
+        node.outputs.empty() ||
         std::find(graph.outputs.begin(), graph.outputs.end(), node.outputs[0]) != graph.outputs.end();
     step.view = kernel->output_is_input0 && node.has_input(0) && !is_graph_output &&
                 graph.value(node.inputs[0]).dtype == graph.value(node.outputs[0]).dtype &&

@@ -93,6 +93,19 @@ size_t SgemmPlan::packed_b_floats() const {
   return round_to_cache_line(static_cast<size_t>(b_panels() * kernel_->nr * k_));
 }
 
+namespace {
+
+// A whole panel of a row-major A (MR rows, kc columns from src, rows row_stride apart): k by
+// k, the MR values of one k written together, so the stores stream instead of striding.
+template <int MR>
+void pack_a_rows(const float* src, int64_t row_stride, int64_t kc, float* out) {
+  for (int64_t kk = 0; kk < kc; ++kk, out += MR) {
+    for (int r = 0; r < MR; ++r) out[r] = src[r * row_stride + kk];
+  }
+}
+
+}  // namespace
+
 void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
   const int64_t mr = kernel_->mr;
   const int64_t row0 = p * mr;
@@ -100,6 +113,15 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
   for (int64_t kb = 0; kb < k_blocks(); ++kb) {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_a + a_block_offset(p, kb);
+    if (rows == mr && a.col_stride == 1) {
+      const float* src = a.data + row0 * a.row_stride + k0;
+      switch (mr) {
+        case 6: pack_a_rows<6>(src, a.row_stride, kc, out); continue;
+        case 8: pack_a_rows<8>(src, a.row_stride, kc, out); continue;
+        case 12: pack_a_rows<12>(src, a.row_stride, kc, out); continue;
+        default: break;
+      }
+    }
     if (rows < mr) std::fill(out, out + mr * kc, 0.0f);
     for (int64_t r = 0; r < rows; ++r) {
       const float* src = a.data + (row0 + r) * a.row_stride + k0 * a.col_stride;

@@ -35,13 +35,15 @@ void run_tile(size_t kc, const float* a, const float* b, float* c, size_t ldc, s
 
 }  // namespace
 
-// kc: a 128 x 32 panel of B is 16 KiB, half of L1. 8 x 32 costs ~3% more per row than
-// 12 x 32 (bench/ on Zen 5) but pads M = 64, 128, 256 not at all.
+// kc: a 512 x 32 panel of B is 64 KiB, read from L2 (the prefetchers keep up with both
+// panels' streams); every K block costs a load and a store of the C tile, and 512 against 128
+// made the Sgemm benches 4-7% faster, the policy 5% (bench/, Zen 5). 8 x 32 costs ~3% more per
+// row than 12 x 32 but pads M = 64, 128, 256 not at all.
 extern const SgemmMicroKernelInfo sgemm_8x32_avx512{.name = "sgemm_8x32_avx512",
                                                     .isa = Isa::kAvx512,
                                                     .mr = 8,
                                                     .nr = 32,
-                                                    .kc = 128,
+                                                    .kc = 512,
                                                     .mc = 128,
                                                     .nc = 256,
                                                     .run = run_tile<8>,
@@ -50,7 +52,7 @@ extern const SgemmMicroKernelInfo sgemm_12x32_avx512{.name = "sgemm_12x32_avx512
                                                      .isa = Isa::kAvx512,
                                                      .mr = 12,
                                                      .nr = 32,
-                                                     .kc = 128,
+                                                     .kc = 512,
                                                      .mc = 120,
                                                      .nc = 256,
                                                      .run = run_tile<12>};

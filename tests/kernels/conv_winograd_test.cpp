@@ -169,9 +169,10 @@ TEST(ConvWinograd, EpilogueAndBatch) {
 
 TEST(ConvWinograd, BlocksChunksAndChannelBlocks) {
   // Several tile blocks and filter chunks (C = 32, M = 40, 60 x 60, batch 2), several K blocks of
-  // the GEMM (C = 300), a ResNet layer-4-like shape (on AVX-512: the 16-wide AVX2 GEMM).
+  // the GEMM (C = 600, past every micro-kernel's kc), a ResNet layer-4-like shape (on AVX-512:
+  // the 16-wide AVX2 GEMM).
   expect_case({.n = 2, .c = 32, .h = 60, .w = 60, .m = 40, .residual = true, .relu = true}, 200);
-  expect_case({.c = 300, .h = 6, .w = 9, .m = 20}, 201);
+  expect_case({.c = 600, .h = 6, .w = 9, .m = 20}, 201);
   expect_case({.c = 128, .h = 7, .w = 7, .m = 130, .relu = true}, 202);
   // 49 tiles: a partial last panel of the 32-wide AVX-512 micro-kernels.
   expect_case({.c = 20, .h = 25, .w = 25, .m = 27, .bias = false, .residual = true}, 203);

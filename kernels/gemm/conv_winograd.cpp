@@ -297,7 +297,12 @@ void run_gemm_task(const WinogradState& s, const RunContext& ctx, const float* v
       const float* b_block = b + plan.b_block_offset(q, kb);
       const size_t kc = static_cast<size_t>(plan.block_k(kb));
       for (int64_t r = 0; r < rows; r += mr) {
-        uk.run(kc, a + plan.a_block_offset((k0 + r) / mr, kb), b_block, c + r * nr, static_cast<size_t>(nr),
+        const float* a_block = a + plan.a_block_offset((k0 + r) / mr, kb);
+        // U is read from memory once per run (each panel by one call): fetch the next panel,
+        // which follows this one, while this one is multiplied.
+        args.prefetch = a_block + mr * kc;
+        args.prefetch_lines = mr * kc / gemm::kFloatsPerLine;
+        uk.run(kc, a_block, b_block, c + r * nr, static_cast<size_t>(nr),
                static_cast<size_t>(std::min(mr, rows - r)), static_cast<size_t>(nr), args);
       }
     }

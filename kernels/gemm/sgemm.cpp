@@ -200,7 +200,18 @@ void SgemmPlan::compute_tile(int64_t t, const float* packed_a, const float* pack
     for (int64_t j = n0; j < n1; j += nr) {
       const float* b_block = packed_b + b_block_offset(j / nr, kb);
       const int64_t cols = std::min(nr, n_ - j);
+      // B panels (the weights, mostly) are read from memory once per run, and on the first
+      // call of a panel its lines would arrive on demand: the calls of one panel each fetch an
+      // equal share of the next panel the tile reads (the next column, or the first of the
+      // next K block).
+      const int64_t next_q = j + nr < n1 ? j / nr + 1 : n0 / nr, next_kb = j + nr < n1 ? kb : kb + 1;
+      const float* next_b = packed_b + (next_kb < k_blocks() ? b_block_offset(next_q, next_kb) : 0);
+      const int64_t next_lines = next_kb < k_blocks() ? ceil_div(block_k(next_kb) * nr, kFloatsPerLine) : 0;
+      const int64_t share = ceil_div(next_lines, ceil_div(m1 - m0, mr));
       for (int64_t i = m0; i < m1; i += mr) {
+        const int64_t first_line = std::min(next_lines, (i - m0) / mr * share);
+        args.prefetch = next_b + first_line * static_cast<int64_t>(kFloatsPerLine);
+        args.prefetch_lines = static_cast<size_t>(std::min(share, next_lines - first_line));
         const float* a_block = packed_a + a_block_offset(i / mr, kb);
         const int64_t rows = std::min(mr, m_ - i);
         float* c_tile = c + i * ldc + j;

@@ -45,7 +45,13 @@ struct SgemmTileArgs {
   bool accumulate = false;  // C holds the sums of earlier K blocks: continue them
   bool finish = false;      // the last K block: apply the epilogue above
   bool relu = false;
+  // Cache lines from `prefetch` on to fetch into L2 during the K loop, one per k: part of a
+  // panel that a later call reads and that would otherwise arrive from memory on demand.
+  const float* prefetch = nullptr;
+  size_t prefetch_lines = 0;
 };
+
+constexpr size_t kFloatsPerLine = 16;  // of a 64-byte cache line
 
 // One MR x NR tile: C (row stride ldc) = [C +] a_panel[kc][MR] * b_panel[kc][NR], then the
 // epilogue if args.finish. Only the top-left rows x cols of C (and of the epilogue's

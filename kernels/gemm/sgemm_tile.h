@@ -29,22 +29,24 @@ __attribute__((always_inline)) inline void static_for(F&& f) {
 }
 
 // C_out = [C_in +] a * b over kc for one whole MR x NR tile (rows of C_in, C_out at
-// ld_in, ld_out). Every loop is unrolled at compile time and the accumulators stay in
+// ld_in, ld_out; C_in is read if args.accumulate), fetching args.prefetch_lines lines into
+// L2 on the way, one per k. Every loop is unrolled at compile time and the accumulators stay in
 // registers from the first load to the last store.
 template <class V, int MR, int NV>
 __attribute__((always_inline)) inline void accumulate_tile(size_t kc, const float* __restrict a,
                                                            const float* __restrict b, const float* c_in, size_t ld_in,
-                                                           bool accumulate, float* c_out, size_t ld_out) {
+                                                           float* c_out, size_t ld_out, const SgemmTileArgs& args) {
   using Vec = typename V::Vec;
   constexpr int L = V::kLanes;
   constexpr int NR = NV * L;
   Vec acc[MR][NV];
-  if (accumulate) {
+  if (args.accumulate) {
     static_for<MR>([&](auto r) OMNI_TILE_INLINE { static_for<NV>([&](auto v) OMNI_TILE_INLINE { acc[r][v] = V::loadu(c_in + r * ld_in + v * L); }); });
   } else {
     static_for<MR>([&](auto r) OMNI_TILE_INLINE { static_for<NV>([&](auto v) OMNI_TILE_INLINE { acc[r][v] = V::zero(); }); });
   }
   for (size_t p = 0; p < kc; ++p) {
+    if (p < args.prefetch_lines) __builtin_prefetch(args.prefetch + p * kFloatsPerLine, 0, 2);
     Vec bv[NV];
     static_for<NV>([&](auto v) OMNI_TILE_INLINE { bv[v] = V::load(b + v * L); });
     if constexpr (V::kLaneFma && MR % L == 0) {
@@ -123,13 +125,13 @@ __attribute__((always_inline)) inline void sgemm_tile(size_t kc, const float* a,
                                                       size_t rows, size_t cols, const SgemmTileArgs& args) {
   constexpr int NR = NV * V::kLanes;
   const bool full = rows == MR && cols == NR;
-  if (full && !args.finish) return accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, args.accumulate, c, ldc);
+  if (full && !args.finish) return accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, c, ldc, args);
   alignas(64) float tile[MR * NR];
   if (full) {
-    accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, args.accumulate, tile, NR);
+    accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, tile, NR, args);
   } else {
     if (args.accumulate) copy_tile<V, MR, NV, false>(tile, c, ldc, rows, cols);
-    accumulate_tile<V, MR, NV>(kc, a, b, tile, NR, args.accumulate, tile, NR);
+    accumulate_tile<V, MR, NV>(kc, a, b, tile, NR, tile, NR, args);
   }
   if (args.finish) {
     finish_tile<V, MR, NV>(tile, c, ldc, rows, cols, args);

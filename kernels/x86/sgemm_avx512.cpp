@@ -44,7 +44,7 @@ extern const SgemmMicroKernelInfo sgemm_8x32_avx512{.name = "sgemm_8x32_avx512",
                                                     .mr = 8,
                                                     .nr = 32,
                                                     .kc = 512,
-                                                    .mc = 128,
+                                                    .mc = 256,
                                                     .nc = 256,
                                                     .run = run_tile<8>,
                                                     .row_cost = 1.03f};
@@ -53,7 +53,7 @@ extern const SgemmMicroKernelInfo sgemm_12x32_avx512{.name = "sgemm_12x32_avx512
                                                      .mr = 12,
                                                      .nr = 32,
                                                      .kc = 512,
-                                                     .mc = 120,
+                                                     .mc = 240,
                                                      .nc = 256,
                                                      .run = run_tile<12>};
 

@@ -77,6 +77,13 @@ void pool_plane(const PoolGeometry& g, const float* x, float* y) {
   for (int64_t oh = 0; oh < g.out_h; ++oh) {
     float* y_row = y + oh * g.out_w;
     int64_t rows_in = 0, rows_padded = 0;
+    // The next output row's input rows, fetched while this one is computed: the hardware
+    // prefetchers alone ran the policy's 14.7 MB MaxPool at 4 GB/s (bench/, Zen 5: 4.1 -> 1.1 ms).
+    if (oh + 1 < g.out_h) {
+      for_each_window_row(g, x, oh + 1, rows_in, rows_padded, [&](const float* row) {
+        for (int64_t i = 0; i < g.in_w; i += 16) __builtin_prefetch(row + i);  // 64-byte lines
+      });
+    }
     // One output column, tap by tap (edges and tails).
     auto scalar_column = [&](int64_t col) {
       float acc = kMax ? kLowest : 0.0f;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <numeric>
 
 #include "op_test.h"
@@ -73,6 +74,32 @@ TEST(Transpose, AllPermutationsOfRank3) {
     EXPECT_EQ(out[0].shape, (Shape{shape[perm[0]], shape[perm[1]], shape[perm[2]]}));
     EXPECT_EQ(out[0].values<int64_t>(), transpose_by_scatter(x, shape, perm)) << "perm " << graph::to_string(perm);
   } while (std::next_permutation(perm.begin(), perm.end()));
+}
+
+TEST(Transpose, LargeTransposesMatchScatter) {
+  // Past the cache-line blocks of index_util.h's transpose_blocks, with partial blocks at
+  // both edges, for every element size: a K^T of attention ([S, H, d] -> [H, d, S]) and a
+  // plain 2-D one.
+  const Shape heads{37, 3, 21};
+  const std::vector<int64_t> kt{1, 2, 0};
+  const std::vector<float> x = random_floats(37 * 3 * 21, 11);
+  EXPECT_EQ(OpTest("Transpose").input(Tensor::f32(heads, x)).attr("perm", kt).run()[0].values<float>(),
+            transpose_by_scatter(x, heads, kt));
+  const Shape square{19, 70};
+  const std::vector<int64_t> swap{1, 0};
+  const std::vector<int64_t> i64 = iota64(19 * 70, -500);
+  EXPECT_EQ(OpTest("Transpose").input(Tensor::i64(square, i64)).attr("perm", swap).run()[0].values<int64_t>(),
+            transpose_by_scatter(i64, square, swap));
+  std::vector<int8_t> i8(19 * 70);
+  for (size_t i = 0; i < i8.size(); ++i) i8[i] = static_cast<int8_t>(i * 7);
+  EXPECT_EQ(OpTest("Transpose").input(Tensor::of<int8_t>(square, i8)).attr("perm", swap).run()[0].values<int8_t>(),
+            transpose_by_scatter(i8, square, swap));
+  std::vector<uint16_t> f16(19 * 70);  // float16 as bit patterns: the copy moves bytes
+  for (size_t i = 0; i < f16.size(); ++i) f16[i] = static_cast<uint16_t>(0x3c00 + i);
+  Tensor half{DType::kFloat16, square, std::vector<uint8_t>(f16.size() * 2)};
+  std::memcpy(half.bytes.data(), f16.data(), half.bytes.size());
+  EXPECT_EQ(OpTest("Transpose").input(half).attr("perm", swap).run()[0].values<uint16_t>(),
+            transpose_by_scatter(f16, square, swap));
 }
 
 TEST(Transpose, BoolAndInt8Data) {

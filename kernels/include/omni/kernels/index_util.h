@@ -4,6 +4,7 @@
 // kernel serves every dtype.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -40,11 +41,45 @@ inline void copy_strided(const std::byte* src, ptrdiff_t src_step, std::byte* ds
   for (int64_t i = 0; i < n; ++i) std::memcpy(dst + i * dst_step, src + i * src_step, kBytes);
 }
 
+// The last two dims of a transpose (the source contiguous along the outer one, strided along
+// the inner one): square blocks of one cache line's elements each way, so each line read (a
+// block's rows of the source) is still in L1 when the next row of the destination needs it.
+template <size_t kBytes>
+inline void transpose_blocks(const std::byte* src, ptrdiff_t src_outer, ptrdiff_t src_inner, std::byte* dst,
+                             ptrdiff_t dst_outer, ptrdiff_t dst_inner, int64_t outer, int64_t inner) {
+  constexpr int64_t kBlock = 64 / kBytes;
+  for (int64_t i0 = 0; i0 < outer; i0 += kBlock) {
+    for (int64_t j0 = 0; j0 < inner; j0 += kBlock) {
+      for (int64_t i = i0; i < std::min(outer, i0 + kBlock); ++i) {
+        copy_strided<kBytes>(src + i * src_outer + j0 * src_inner, src_inner, dst + i * dst_outer + j0 * dst_inner,
+                             dst_inner, std::min(inner - j0, kBlock));
+      }
+    }
+  }
+}
+
+// Whether dims [dim, dim + 2) are the last two of a transpose of elements transpose_blocks
+// handles.
+inline bool is_transpose_tail(const StridedCopy& c, size_t dim) {
+  return dim + 2 == c.shape.size() && c.src_strides[dim] == 1 && c.src_strides[dim + 1] != 1 &&
+         (c.elem_bytes == 1 || c.elem_bytes == 2 || c.elem_bytes == 4 || c.elem_bytes == 8);
+}
+
 inline void copy_box(const StridedCopy& c, size_t dim, const std::byte* src, std::byte* dst) {
   const int64_t extent = c.shape[dim];
   const auto eb = static_cast<ptrdiff_t>(c.elem_bytes);
   const ptrdiff_t src_step = c.src_strides[dim] * eb;
   const ptrdiff_t dst_step = c.dst_strides[dim] * eb;
+  if (is_transpose_tail(c, dim)) {
+    const ptrdiff_t src_inner = c.src_strides[dim + 1] * eb, dst_inner = c.dst_strides[dim + 1] * eb;
+    const int64_t inner = c.shape[dim + 1];
+    switch (c.elem_bytes) {
+      case 1: return transpose_blocks<1>(src, src_step, src_inner, dst, dst_step, dst_inner, extent, inner);
+      case 2: return transpose_blocks<2>(src, src_step, src_inner, dst, dst_step, dst_inner, extent, inner);
+      case 4: return transpose_blocks<4>(src, src_step, src_inner, dst, dst_step, dst_inner, extent, inner);
+      default: return transpose_blocks<8>(src, src_step, src_inner, dst, dst_step, dst_inner, extent, inner);
+    }
+  }
   if (dim + 1 < c.shape.size()) {
     for (int64_t i = 0; i < extent; ++i) copy_box(c, dim + 1, src + i * src_step, dst + i * dst_step);
   } else if (c.src_strides[dim] == 1 && c.dst_strides[dim] == 1) {

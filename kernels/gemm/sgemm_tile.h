@@ -1,9 +1,7 @@
-// The body of every SGEMM micro-kernel, written once over a small vector-ops struct V that
-// each ISA file provides (and compiles with its own -m flags):
-//   Vec, kLanes, zero(), load(p) (aligned), loadu(p), storeu(p, v), load_partial(p, n) and
-//   store_partial(p, v, n) (the first n < kLanes lanes, touching no memory beyond them),
-//   broadcast(p), fma(a, b, c) = a * b + c, add, mul, max, and kLaneFma with
-//   fma_lane<L>(c, b, a) = c + b * a[L] where the ISA multiplies by a lane directly (NEON).
+// The body of every SGEMM micro-kernel, written once over the vector-ops structs V of
+// simd/vec.h (each ISA file instantiates it under its own -m flags): zero, load, loadu,
+// storeu, load_partial, store_partial, broadcast, fma, add, mul, max, and kLaneFma /
+// fma_lane where the ISA multiplies by a lane directly (NEON).
 // The tile is MR rows x NV vectors; every loop is unrolled at compile time so the
 // accumulators live in registers. Include only from kernels/x86/ and kernels/arm/.
 #pragma once

@@ -1,9 +1,11 @@
 // Vector operations for the SIMD kernels of kernels/simd/ (pooling, attention, norms,
-// elementwise), one small struct per ISA, and the math written once over them. Include only
-// from the per-ISA files (kernels/x86/*_avx2.cpp, *_avx512.cpp, kernels/arm/*_neon.cpp): each
-// struct exists only where its file's -m flags enable the ISA.
+// elementwise) and the SGEMM micro-kernels (gemm/sgemm_tile.h), one small struct per ISA, and
+// the math written once over them. Include only from the per-ISA files (kernels/x86/*_avx2.cpp,
+// *_avx512.cpp, kernels/arm/*_neon.cpp): each struct exists only where its file's -m flags
+// enable the ISA.
 //
-// Every struct V has: Vec, Mask, kLanes; zero(), set1(f), loadu(p), storeu(p, v),
+// Every struct V has: Vec, Mask, kLanes; zero(), set1(f), broadcast(p) = set1(*p) (one load
+// into every lane), load(p) (p aligned to a whole vector), loadu(p), storeu(p, v),
 // load_partial(p, n) / store_partial(p, v, n) (the first n < kLanes lanes, touching nothing
 // beyond them; missing lanes read 0), load_even(p) = {p[0], p[2], ..., p[2 * (kLanes - 1)]}
 // (reads p[0 .. 2 * kLanes - 2] only), first_lanes(n) (a mask of lanes [0, n)); add, sub,
@@ -11,7 +13,8 @@
 // in either makes NaN), fma(a, b, c) = a * b + c (one rounding), floor, less(a, b),
 // greater(a, b), select(m, a, b) = m ? a : b, pow2i(n) = 2^n for integral n in [-127, 127],
 // and the horizontal reduce_add / reduce_max, each one fixed sequence of instructions (so the
-// same inputs give the same bits).
+// same inputs give the same bits); and kLaneFma, true where the ISA multiplies by one lane of
+// a vector directly (NEON), with fma_lane<L>(c, b, a) = c + b * a[L] there.
 //
 // Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
 // function compiled with wider ISA flags can be merged into a narrower file by the linker.
@@ -35,8 +38,11 @@ struct Avx2 {
   using Vec = __m256;
   using Mask = __m256;
   static constexpr int kLanes = 8;
+  static constexpr bool kLaneFma = false;
   static Vec zero() { return _mm256_setzero_ps(); }
   static Vec set1(float f) { return _mm256_set1_ps(f); }
+  static Vec broadcast(const float* p) { return _mm256_broadcast_ss(p); }
+  static Vec load(const float* p) { return _mm256_load_ps(p); }
   static Vec loadu(const float* p) { return _mm256_loadu_ps(p); }
   static void storeu(float* p, Vec v) { _mm256_storeu_ps(p, v); }
   static __m256i lane_mask(size_t n) {
@@ -92,8 +98,11 @@ struct Avx512 {
   using Mask = __mmask16;
   static constexpr int kLanes = 16;
   static constexpr __mmask16 kAll = 0xffff;
+  static constexpr bool kLaneFma = false;
   static Vec zero() { return _mm512_setzero_ps(); }
   static Vec set1(float f) { return _mm512_set1_ps(f); }
+  static Vec broadcast(const float* p) { return _mm512_set1_ps(*p); }  // vbroadcastss from memory
+  static Vec load(const float* p) { return _mm512_load_ps(p); }
   static Vec loadu(const float* p) { return _mm512_loadu_ps(p); }
   static void storeu(float* p, Vec v) { _mm512_storeu_ps(p, v); }
   static __mmask16 lane_mask(size_t n) { return static_cast<__mmask16>((1u << n) - 1); }
@@ -140,8 +149,11 @@ struct Neon {
   using Vec = float32x4_t;
   using Mask = uint32x4_t;
   static constexpr int kLanes = 4;
+  static constexpr bool kLaneFma = true;
   static Vec zero() { return vdupq_n_f32(0.0f); }
   static Vec set1(float f) { return vdupq_n_f32(f); }
+  static Vec broadcast(const float* p) { return vld1q_dup_f32(p); }
+  static Vec load(const float* p) { return vld1q_f32(p); }
   static Vec loadu(const float* p) { return vld1q_f32(p); }
   static void storeu(float* p, Vec v) { vst1q_f32(p, v); }
   // No lane masks on NEON: partial vectors go through a stack copy (tails only).
@@ -171,6 +183,10 @@ struct Neon {
   static Vec min(Vec a, Vec b) { return vbslq_f32(vcltq_f32(a, b), a, b); }
   static Vec max_nan(Vec acc, Vec v) { return vmaxq_f32(acc, v); }  // FMAX propagates NaN
   static Vec fma(Vec a, Vec b, Vec c) { return vfmaq_f32(c, a, b); }
+  template <int L>
+  static Vec fma_lane(Vec c, Vec b, Vec a) {
+    return vfmaq_laneq_f32(c, b, a, L);
+  }
   static Vec floor(Vec a) { return vrndmq_f32(a); }
   static Mask less(Vec a, Vec b) { return vcltq_f32(a, b); }
   static Mask greater(Vec a, Vec b) { return vcgtq_f32(a, b); }

@@ -11,14 +11,19 @@
 // transforms: the input is never copied.
 //
 // Blocking and threads. The tiles are cut into blocks of whole B panels (NR tiles), sized so
-// a block's V and M stay near L2 (kBlockBytes); per block, two parallel loops:
-//   1. input transform: tasks (panel, channel) -> V of the block;
+// a block's V and M stay near L2 (kBlockBytes). The work on one panel is
+//   1. input transform: tasks (panel, channel) -> the panel's V;
 //   2. GEMM + output transform: tasks (panel, chunk of filters), each with its own M area,
 //      do the 36 GEMMs of their chunk x panel, then the output transform and epilogue.
-// Both loops are panel-major and cut into contiguous runs of equal cost (balanced_share.h:
-// the last panel may hold a few tiles only) at the same panels, so a thread transforms the
-// panels it then multiplies: V stays in its core's cache (writing lines another core holds
-// costs ~10x, and reading them ~2x, on the 2-core machines we measure on).
+// Where a block has enough panels to share whole (at least two per thread, or as many per
+// thread), each thread does both for panels of its own, one panel after the other: the
+// panel's V is still in its core's L2 when the GEMMs read it (ResNet18's 56x56 layers: 17%
+// faster at 2 threads, 7% at 1). Otherwise (few panels: the smaller maps) each step is one
+// parallel loop over the block, panel-major and cut into contiguous runs of equal cost
+// (balanced_share.h: the last panel may hold a few tiles only) at the same panels, so a
+// thread still transforms the panels it then multiplies. Either way V stays in the core that
+// wrote it (writing lines another core holds costs ~10x, and reading them ~2x, on the 2-core
+// machines we measure on).
 // Block, chunk and panel sizes come from the shape and the micro-kernel only, never the
 // thread count, and every output element is one fixed sequence of operations whichever
 // thread runs it: outputs are bitwise identical for any thread count and from run to run.
@@ -355,7 +360,21 @@ void run_winograd(const RunContext& ctx) {
       auto panel_cost = [&](int64_t q) {
         return static_cast<double>(nr * s.channels + 8 * std::min(nr, s.tiles - block_t0 - q * nr));
       };
-      // 1. Input transform, (panel, channel) tasks.
+      if (panels % threads == 0 || panels >= 2 * threads) {
+        // Whole panels per thread (see the top of the file); the barrier keeps the next block's
+        // input transform from overwriting V another thread still reads.
+        const auto [begin, end] = balanced_share(panels, thread, threads, panel_cost);
+        for (int64_t q = begin; q < end; ++q) {
+          for (int64_t c = 0; c < s.channels; ++c) run_input_task(s, x, v, block_t0 + q * nr, q, c);
+          for (int64_t chunk = 0; chunk < s.chunks; ++chunk) {
+            const int64_t task = q * s.chunks + chunk;
+            run_gemm_task(s, ctx, v, m + static_cast<size_t>(task) * s.m_task_floats, block_t0 + q * nr, chunk, q);
+          }
+        }
+#pragma omp barrier
+        continue;
+      }
+      // Few panels: 1. Input transform, (panel, channel) tasks.
       const auto [in_begin, in_end] = balanced_share(panels * s.channels, thread, threads,
                                                      [&](int64_t task) { return panel_cost(task / s.channels); });
       for (int64_t task = in_begin; task < in_end; ++task) {

@@ -10,17 +10,18 @@
 // Borders (any pads, H and W not multiples of 4) are masked loads and stores in the
 // transforms: the input is never copied.
 //
-// Blocking and threads. The tiles are cut into blocks of whole B panels (NR tiles), sized so
-// a block's V and M stay near L2 (kBlockBytes). The work on one panel is
+// Blocking and threads. The scratch holds V and M for a block of whole B panels (NR tiles),
+// sized so that they stay near L2 (kBlockBytes). The work on one panel is
 //   1. input transform: tasks (panel, channel) -> the panel's V;
 //   2. GEMM + output transform: tasks (panel, chunk of filters), each with its own M area,
 //      do the 36 GEMMs of their chunk x panel, then the output transform and epilogue.
 // Where the layer has enough panels to share whole (at least two per thread, or as many per
 // thread), each thread does both for a contiguous run of the layer's panels, one panel after
-// the other through a V slot of its own: the panel's V is still in its core's L2 when the
-// GEMMs read it, no barrier is needed, and a thread's tiles are mostly of the images its core
-// wrote in the layer before (ResNet18's 56x56 layers 17% faster at 2 threads, 7% at 1; the
-// policy's 60x80 and 30x40 ones 10-25% at 2 threads). Otherwise (few panels: the smaller
+// the other through a V slot of its own (so a block needs a panel per thread): the panel's V
+// is still in its core's L2 when the GEMMs read it, no barrier is needed, and a thread's
+// tiles are mostly of the images its core wrote in the layer before (ResNet18's 56x56 layers
+// 17% faster at 2 threads, 7% at 1; the policy's 60x80 and 30x40 ones 10-25% at 2 threads).
+// Otherwise (few panels: the smaller
 // maps) the tiles go in blocks, and per block each step is one parallel loop, panel-major
 // and cut into contiguous runs of equal cost (balanced_share.h: the last panel may hold a few
 // tiles only) at the same panels, so a thread still transforms the panels it then
@@ -305,8 +306,8 @@ void run_gemm_task(const WinogradState& s, const RunContext& ctx, const float* v
       const size_t kc = static_cast<size_t>(plan.block_k(kb));
       for (int64_t r = 0; r < rows; r += mr) {
         const float* a_block = a + plan.a_block_offset((k0 + r) / mr, kb);
-        // U is read from memory once per run (each panel by one call): fetch the next panel,
-        // which follows this one, while this one is multiplied.
+        // U's panels are read once per tile panel, too far apart to stay in cache: fetch the
+        // next one, which follows this one, while this one is multiplied.
         args.prefetch = a_block + mr * kc;
         args.prefetch_lines = mr * kc / gemm::kFloatsPerLine;
         uk.run(kc, a_block, b_block, c + r * nr, static_cast<size_t>(nr),
@@ -362,7 +363,8 @@ void run_winograd(const RunContext& ctx) {
     if (threads <= s.block_panels && (all_panels % threads == 0 || all_panels >= 2 * threads)) {
       // Whole panels per thread (see the top of the file), a contiguous run of the layer's,
       // each through V's panel slot and M areas of that thread's number.
-      const auto [begin, end] = balanced_share(all_panels, thread, threads, [&](int64_t q) { return panel_cost(q * nr); });
+      const auto [begin, end] =
+          balanced_share(all_panels, thread, threads, [&](int64_t q) { return panel_cost(q * nr); });
       float* m_own = m + static_cast<size_t>(thread * s.chunks) * s.m_task_floats;
       for (int64_t q = begin; q < end; ++q) {
         for (int64_t c = 0; c < s.channels; ++c) run_input_task(s, x, v, q * nr, thread, c);
@@ -379,8 +381,8 @@ void run_winograd(const RunContext& ctx) {
         // a thread multiplies the panels it transformed (keeping V local matters more than
         // balancing the smaller input transform by tiles).
         // 1. Input transform, (panel, channel) tasks.
-        const auto [in_begin, in_end] = balanced_share(panels * s.channels, thread, threads,
-                                                       [&](int64_t task) { return block_panel_cost(task / s.channels); });
+        const auto [in_begin, in_end] = balanced_share(
+            panels * s.channels, thread, threads, [&](int64_t task) { return block_panel_cost(task / s.channels); });
         for (int64_t task = in_begin; task < in_end; ++task) {
           const int64_t q = task / s.channels;
           run_input_task(s, x, v, block_t0 + q * nr, q, task % s.channels);

@@ -81,6 +81,12 @@ if(TARGET omni-run)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_run_cli_test.sh $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model>)
   set_tests_properties(cli.omni_run PROPERTIES LABELS cli)
 endif()
+if(TARGET omni-run)
+  add_test(NAME cli.ab_libs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/ab_libs_cli_test.sh ${PROJECT_SOURCE_DIR}/bench/ab_libs.sh
+                   $<TARGET_FILE:omni-run> $<TARGET_FILE:omni-demo-model> $<TARGET_FILE:omni>)
+  set_tests_properties(cli.ab_libs PROPERTIES LABELS cli)
+endif()
 if(TARGET omni-robot AND TARGET omni-convert)
   add_test(NAME cli.omni_robot
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_robot_cli_test.sh $<TARGET_FILE:omni-robot>

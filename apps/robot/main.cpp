@@ -19,12 +19,13 @@ namespace {
 
 using omni::robot::ConfigError;
 
-constexpr const char* kUsage = R"(usage: omni-robot run|record|replay --config FILE [options]
+constexpr const char* kUsage = R"(usage: omni-robot run|record|replay|eval --config FILE [options]
 
 modes:
   run      the closed loop: cameras -> masks -> policy -> smoothing -> safety -> robot
   record   teleoperation / recording without the policy (ACT-layout HDF5 episodes)
   replay   the policy over recorded episodes: per-joint action error against the recording
+  eval     closed-loop trials in the synthetic scene: target / pick / success rates
 
 options:
   --config FILE         the YAML config (examples: apps/robot/configs/)
@@ -34,6 +35,8 @@ options:
   --duration S          stop after S seconds (0: until Ctrl-C or the end of the input)
   --output-dir DIR      metrics, actions, video, recordings (default: the config's
                         outputs.dir, else runs/latest)
+  --trials N            eval: how many trials, same as --set eval.trials=N
+  --seed S              eval: trial i's world is drawn from seed S + i (eval.seed)
   --quiet               no progress lines
   --help                this text; `omni-robot MODE --help` for one mode
 
@@ -64,6 +67,19 @@ Runs the policy over recorded episodes (the config's replay section) and reports
 per-joint action error against the recorded actions (a table and JSON).
 )";
 
+constexpr const char* kEvalHelp = R"(usage: omni-robot eval --config FILE [--trials N] [--seed S] [--output-dir DIR] [--task NAME]
+                       [--dabn freeze|adapt] [--set KEY=VALUE]... [--quiet]
+
+Runs N closed-loop trials of the policy on the simulated robot in the synthetic scene (the
+config's scene section; its variants: apps/robot/configs/scenes/), each in a new world
+(seeds S, S+1, ...), on the simulated clock with the stages `run` uses: capture, masking,
+policy, ensembling, limits, safety. A trial ends at success (the apple held 5 cm above the
+table for 1 s) or at its time limit. Prints the target / pick / success table with 95%
+Wilson intervals and writes eval.json, trials.png (every trial's end frame) and
+annotated.avi (the first trials) into the output dir. Same config, model and seed: same
+result.
+)";
+
 struct UsageError {
   std::string message;
 };
@@ -82,6 +98,7 @@ const char* mode_help(const std::string& mode) {
   if (mode == "run") return kRunHelp;
   if (mode == "record") return kRecordHelp;
   if (mode == "replay") return kReplayHelp;
+  if (mode == "eval") return kEvalHelp;
   return kUsage;
 }
 
@@ -89,7 +106,9 @@ CommandLine parse_command_line(int argc, char** argv) {
   CommandLine cl;
   std::vector<std::string_view> args(argv + 1, argv + argc);
   std::size_t i = 0;
-  if (!args.empty() && (args[0] == "run" || args[0] == "record" || args[0] == "replay")) cl.mode = args[i++];
+  if (!args.empty() && (args[0] == "run" || args[0] == "record" || args[0] == "replay" || args[0] == "eval")) {
+    cl.mode = args[i++];
+  }
   const auto value = [&](std::string_view flag) -> std::string {
     if (i + 1 >= args.size()) throw UsageError{std::string(flag) + " needs a value"};
     return std::string(args[++i]);
@@ -116,12 +135,20 @@ CommandLine parse_command_line(int argc, char** argv) {
         throw UsageError{"--duration takes seconds (a number >= 0), got '" + text + "'"};
       }
       cl.duration_s = s;
+    } else if (a == "--trials" || a == "--seed") {
+      const std::string text = value(a);
+      char* end = nullptr;
+      const long long n = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || n < (a == "--trials" ? 1 : 0) || n > 2'000'000'000) {
+        throw UsageError{std::string(a) + " takes a whole number" + (a == "--trials" ? " >= 1" : " >= 0") + ", got '" + text + "'"};
+      }
+      cl.overrides.push_back(std::string(a == "--trials" ? "eval.trials=" : "eval.seed=") + text);
     } else if (a == "--output-dir") {
       cl.output_dir = value(a);
     } else if (a == "--quiet") {
       cl.quiet = true;
     } else if (cl.mode.empty() && !a.starts_with("-")) {
-      throw UsageError{"unknown mode '" + std::string(a) + "' (run, record or replay)"};
+      throw UsageError{"unknown mode '" + std::string(a) + "' (run, record, replay or eval)"};
     } else {
       throw UsageError{"unknown option '" + std::string(a) + "'"};
     }
@@ -157,6 +184,7 @@ int run(const CommandLine& cl) {
   omni::robot::install_stop_handlers();
   if (cl.mode == "run") return omni::robot::run_closed_loop(config, options);
   if (cl.mode == "record") return omni::robot::run_record(config, options);
+  if (cl.mode == "eval") return omni::robot::run_eval(config, options);
   return omni::robot::run_replay(config, options);
 }
 
@@ -170,7 +198,7 @@ int main(int argc, char** argv) {
       std::fputs(mode_help(cl.mode), stdout);
       return 0;
     }
-    if (cl.mode.empty()) throw UsageError{"no mode given (run, record or replay)"};
+    if (cl.mode.empty()) throw UsageError{"no mode given (run, record, replay or eval)"};
     if (cl.config.empty()) throw UsageError{"no config given (--config FILE)"};
   } catch (const UsageError& e) {
     std::fprintf(stderr, "omni-robot: %s\n(see omni-robot --help)\n", e.message.c_str());

@@ -1,4 +1,4 @@
-// The three things omni-robot does; main.cpp parses the command line and the config, then
+// The four things omni-robot does; main.cpp parses the command line and the config, then
 // calls one. Each reads its sections of the config (rejecting unknown keys) before it starts
 // any device, so a config error never leaves a robot half started.
 #pragma once
@@ -19,6 +19,7 @@ struct AppOptions {
 int run_closed_loop(const Params& config, const AppOptions& options);  // loop/run_mode.cpp
 int run_record(const Params& config, const AppOptions& options);       // record/record_mode.cpp
 int run_replay(const Params& config, const AppOptions& options);       // record/replay_mode.cpp
+int run_eval(const Params& config, const AppOptions& options);         // eval/eval_mode.cpp
 
 // Set by SIGINT/SIGTERM (main installs the handlers); every mode polls it and stops cleanly.
 bool stop_requested();

@@ -8,6 +8,8 @@
 
 #include "allocation_counter.h"
 #include "loop/control_loop.h"
+#include "loop/rig.h"
+#include "policy/policy_stage.h"
 #include "loop_fixture.h"
 
 namespace omni::robot {
@@ -34,15 +36,15 @@ StageAllocations drive(ControlLoop& loop, SimulatedClock& clock, Nanos until, Na
     if (t >= until) return a;
     clock.set(t);
     if (t == next_capture) counted(a.capture, t, [&] { loop.capture_tick(t); }), next_capture += s.camera_period;
-    if (t == next_policy) counted(a.policy, t, [&] { loop.policy_tick(t); }), next_policy += s.policy_period;
+    if (t == next_policy) counted(a.policy, t, [&] { loop.action_tick(t); }), next_policy += s.policy_period;
     if (t == next_command) counted(a.command, t, [&] { loop.command_tick(t); }), next_command += s.command_period;
   }
 }
 
 // A closed loop over the tiny policy, the test-pattern cameras and the simulated robot,
-// built the way run_mode.cpp builds it, masking as `masking` says.
-struct Rig {
-  explicit Rig(const std::string& masking) {
+// built the way run_mode.cpp builds it (the app's Rig and PolicyStage), masking as `masking` says.
+struct ClosedLoop {
+  explicit ClosedLoop(const std::string& masking) {
     model = testing::tiny_policy_model();
     testing::register_test_pattern_camera();
     YAML::Node yaml = YAML::Load(testing::loop_config(model));
@@ -50,51 +52,42 @@ struct Rig {
     root = std::make_unique<Params>(yaml, "");
     policy = std::make_unique<Policy>(root->child("policy"), "");
     const PolicyInfo& info = policy->info();
-    robot = make_robot(root->child("robot"), LimbContext{&clock, ""});
-    state = std::make_unique<StateMailbox>(robot->dof());
-    CameraContext context;
-    context.clock = &clock;
-    context.read_robot_state = [this](std::span<double> q) { state->read(q); };
-    context.state_dim = robot->dof();
-    LoopDevices devices;
-    for (const std::string& view : info.camera_names) {
-      for (const Params& spec : root->list("cameras")) {
-        if (spec.string("name") == view) cameras.push_back(open_camera(spec, context));
-      }
-      devices.cameras.push_back(cameras.back().get());
-    }
-    pipeline = std::make_unique<ImagePipeline>(root->child("masking"), std::vector<std::string>{"hand", "apple"},
-                                               info.camera_names, info.image_height, info.image_width, "");
-    actions = std::make_unique<ActionLog>((testing::scratch_dir("allocations") / "actions.npy").string(), robot->dof());
-    devices.pipeline = pipeline.get();
-    devices.policy = policy.get();
-    devices.robot = robot.get();
-    devices.actions = actions.get();
     const LoopSettings settings = LoopSettings::from_config(root->child("rates"), root->child("smoothing"),
                                                             root->child("safety"), root->child("loop"));
-    loop = std::make_unique<ControlLoop>(settings, std::move(devices), clock, wall, *state, 4096);
+    rig = std::make_unique<omni::robot::Rig>(*root, settings, "", info.camera_names, 0);
+    pipeline = std::make_unique<ImagePipeline>(root->child("masking"), std::vector<std::string>{"hand", "apple"},
+                                               info.camera_names, info.image_height, info.image_width, "");
+    stage = std::make_unique<PolicyStage>(*pipeline, *policy, rig->stopwatch());
+    actions = std::make_unique<ActionLog>((testing::scratch_dir("allocations") / "actions.npy").string(),
+                                          rig->robot().dof());
+    LoopDevices devices;
+    devices.cameras = rig->cameras();
+    devices.actor = stage.get();
+    devices.robot = &rig->robot();
+    devices.actions = actions.get();
+    loop = std::make_unique<ControlLoop>(settings, std::move(devices), rig->clock(), rig->stopwatch(), rig->robot_state(),
+                                         4096);
     loop->start(0);
   }
-  ~Rig() { loop->finish(); }
+  ~ClosedLoop() { loop->finish(); }
+  SimulatedClock& clock() { return rig->simulated_clock(); }
+  const std::vector<Camera*>& cameras() const { return rig->cameras(); }
 
   std::string model;
   std::unique_ptr<Params> root;
-  SimulatedClock clock;
-  RealtimeClock wall;
   std::unique_ptr<Policy> policy;
-  std::unique_ptr<Robot> robot;
-  std::unique_ptr<StateMailbox> state;
-  std::vector<std::unique_ptr<Camera>> cameras;
+  std::unique_ptr<omni::robot::Rig> rig;
   std::unique_ptr<ImagePipeline> pipeline;
+  std::unique_ptr<PolicyStage> stage;
   std::unique_ptr<ActionLog> actions;
   std::unique_ptr<ControlLoop> loop;
 };
 
 TEST(LoopAllocations, NoneInCaptureAndCommandAfterWarmUp) {
   // Masking off: what is left is the loop's own code, the cameras, the packing and the runtime.
-  Rig rig("{mode: none}");
+  ClosedLoop rig("{mode: none}");
   // 1 s of warm-up (first frames, first chunks), then 2 s counted.
-  const StageAllocations a = drive(*rig.loop, rig.clock, 3 * kNanosPerSecond, kNanosPerSecond);
+  const StageAllocations a = drive(*rig.loop, rig.clock(), 3 * kNanosPerSecond, kNanosPerSecond);
   EXPECT_GT(rig.loop->commands_sent(), 250u);
   EXPECT_EQ(a.capture, 0) << "the capture stage allocated";
   EXPECT_EQ(a.command, 0) << "the command stage (ensembling, limits, safety, robot, action log) allocated";
@@ -102,10 +95,10 @@ TEST(LoopAllocations, NoneInCaptureAndCommandAfterWarmUp) {
 }
 
 TEST(LoopAllocations, NoneInThePolicyStageAfterWarmUp) {
-  Rig rig("{mode: none}");
-  const StageAllocations a = drive(*rig.loop, rig.clock, 3 * kNanosPerSecond, kNanosPerSecond);
-  std::vector<Frame> frames(rig.cameras.size());
-  for (std::size_t i = 0; i < frames.size(); ++i) rig.cameras[i]->grab(rig.clock.now(), frames[i]);
+  ClosedLoop rig("{mode: none}");
+  const StageAllocations a = drive(*rig.loop, rig.clock(), 3 * kNanosPerSecond, kNanosPerSecond);
+  std::vector<Frame> frames(rig.cameras().size());
+  for (std::size_t i = 0; i < frames.size(); ++i) rig.cameras()[i]->grab(rig.clock().now(), frames[i]);
   rig.pipeline->process(frames, rig.policy->images());
   const long per_process = count_allocations([&] { rig.pipeline->process(frames, rig.policy->images()); });
   EXPECT_EQ(a.policy, 0) << "the policy stage allocated (of which ImagePipeline::process, mode none: "
@@ -114,8 +107,8 @@ TEST(LoopAllocations, NoneInThePolicyStageAfterWarmUp) {
 
 TEST(LoopAllocations, NoneInTheMaskPipelineAfterWarmUp) {
   // The paper's background mode: colour segmentation, optical-flow tracking, dilation.
-  Rig rig("{mode: background, hand_dilation_px: 3, segmenter: {kind: color}, tracker: {kind: flow}}");
-  const StageAllocations a = drive(*rig.loop, rig.clock, 3 * kNanosPerSecond, kNanosPerSecond);
+  ClosedLoop rig("{mode: background, hand_dilation_px: 3, segmenter: {kind: color}, tracker: {kind: flow}}");
+  const StageAllocations a = drive(*rig.loop, rig.clock(), 3 * kNanosPerSecond, kNanosPerSecond);
   EXPECT_EQ(a.capture, 0) << "the capture stage allocated";
   EXPECT_EQ(a.command, 0) << "the command stage allocated";
   EXPECT_EQ(a.policy, 0) << "the policy stage (ImagePipeline::process with masks) allocated";

@@ -5,12 +5,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <vector>
 
 #include "camera/frame.h"
 #include "camera/synthetic_scene.h"
+#include "expert_drive.h"
 #include "omni/graph/graph.h"
 #include "omni/graph/model_file.h"
 #include "vision/image_pipeline.h"
@@ -40,22 +42,21 @@ double iou(const cv::Mat& a, const cv::Mat& b) {
 
 Params params_of(const std::string& yaml, const std::string& path = "masking") { return Params(YAML::Load(yaml), path); }
 
-// The scene stepped through the scripted demonstration, one call per tick.
+// The scene stepped through the scripted expert's demonstration, one call per tick.
 class Demonstration {
  public:
-  Demonstration() : scene_(Params(YAML::Node(), "scene")), q_(scene_.home().begin(), scene_.home().end()), target_(13) {
-    scene_.step(q_);
-  }
-  void advance_to(double t) {
-    scene_.demonstration_target(q_, t, target_);
-    q_ = target_;
-    scene_.step(q_);
+  Demonstration() : scene_(Params(YAML::Node(), "scene")), drive_(scene_) {}
+  void advance_to(double seconds) {
+    const int tick = static_cast<int>(std::lround(seconds * 30));
+    drive_.advance(tick - tick_);
+    tick_ = tick;
   }
   SyntheticScene& scene() { return scene_; }
 
  private:
   SyntheticScene scene_;
-  std::vector<double> q_, target_;
+  testing::ExpertDrive drive_;
+  int tick_ = 0;
 };
 
 TEST(ColorSegmenter, MatchesTheSceneGroundTruth) {
@@ -64,7 +65,7 @@ TEST(ColorSegmenter, MatchesTheSceneGroundTruth) {
   Demonstration demo;
   cv::Mat image, hand_truth, object_truth;
   std::vector<cv::Mat> masks(2);
-  for (double t : {0.0, 1.0, 2.5}) {
+  for (double t : {0.0, 0.5, 3.0}) {
     demo.advance_to(t);
     for (std::size_t v = 0; v < 3; ++v) {
       demo.scene().render(kViews[v], kSize, image);
@@ -258,7 +259,7 @@ TEST(MaskModes, ComposeTheKeepMask) {
 // The pipeline's keep-mask per mode against the truth: dilated hand, object, their union.
 TEST(ImagePipelineMasks, ModesOnTheSyntheticScene) {
   Demonstration demo;
-  demo.advance_to(1.0);
+  demo.advance_to(0.5);
   std::vector<Frame> frames(3);
   for (std::size_t v = 0; v < 3; ++v) demo.scene().render(kViews[v], kSize, frames[v].bgr);
   for (const std::string mode : {"background", "hand", "object"}) {

@@ -5,7 +5,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <set>
 #include <vector>
+
+#include "expert_drive.h"
 
 namespace omni::robot {
 namespace {
@@ -15,19 +18,6 @@ const cv::Size kSize(320, 240);
 
 SyntheticScene default_scene() { return SyntheticScene(Params(YAML::Node(), "scene")); }
 
-// Steps the scene through the demonstration at 30 Hz up to `seconds`, returning the states.
-std::vector<std::vector<double>> run_demonstration(SyntheticScene& scene, double seconds) {
-  std::vector<double> q(scene.home().begin(), scene.home().end()), target(SyntheticScene::kStateDim);
-  std::vector<std::vector<double>> states;
-  for (int tick = 0; tick * (1.0 / 30) <= seconds; ++tick) {
-    scene.demonstration_target(q, tick * (1.0 / 30), target);
-    q = target;
-    scene.step(q);
-    states.push_back(q);
-  }
-  return states;
-}
-
 cv::Point2d centroid(const cv::Mat& mask) {
   const cv::Moments m = cv::moments(mask, true);
   return {m.m10 / m.m00, m.m01 / m.m00};
@@ -35,12 +25,10 @@ cv::Point2d centroid(const cv::Mat& mask) {
 
 TEST(SyntheticScene, SameStateSequenceGivesIdenticalPixels) {
   SyntheticScene a = default_scene(), b = default_scene();
-  std::vector<double> q(a.home().begin(), a.home().end()), target(SyntheticScene::kStateDim);
+  testing::ExpertDrive drive(a);
   cv::Mat image_a, image_b, image_replay;
   for (int tick = 0; tick < 150; tick += 1) {
-    a.demonstration_target(q, tick / 30.0, target);
-    q = target;
-    a.step(q);
+    const std::vector<double>& q = drive.advance(1);
     b.step(q);
     b.step(q);  // stepping twice with the same state changes nothing
     for (Viewpoint v : kViews) {
@@ -108,27 +96,88 @@ TEST(SyntheticScene, FingersSpreadWithTheHandDof) {
   EXPECT_DOUBLE_EQ(scene.hand_closure(), 1.0);
 }
 
-TEST(SyntheticScene, TheDemonstrationGraspsAndCarriesTheObject) {
+TEST(SyntheticScene, TheExpertGraspsLiftsAndTheObjectDropsWhenTheHandOpens) {
   SyntheticScene scene = default_scene();
   const cv::Vec3d start = scene.object_position();
   const cv::Rect box_start = scene.object_box(Viewpoint::kHead, kSize);
-  run_demonstration(scene, 3.4);
-  EXPECT_FALSE(scene.object_held());  // the hand is at the object but still open
-  SyntheticScene carried = default_scene();
-  const auto states = run_demonstration(carried, 7.0);
-  EXPECT_TRUE(carried.object_held());
-  const cv::Vec3d lifted = carried.object_position();
-  EXPECT_NEAR(lifted[2] - start[2], 0.15, 0.02);  // lifted with the hand
+  testing::ExpertDrive drive(scene);
+  int picked_at = -1;
+  for (int tick = 1; tick <= 300 && picked_at < 0; ++tick) {
+    drive.advance(1);
+    if (scene.object_held()) picked_at = tick;
+  }
+  ASSERT_GT(picked_at, 15) << "the expert reaches before it grasps";
+  drive.advance(120);
+  ASSERT_TRUE(scene.object_held());
+  const cv::Vec3d lifted = scene.object_position();
+  EXPECT_GT(lifted[2] - start[2], 0.12);  // lifted with the hand
   EXPECT_NEAR(lifted[0], start[0], 0.01);
-  const cv::Rect box_lifted = carried.object_box(Viewpoint::kHead, kSize);
-  EXPECT_NE(box_lifted, box_start);
+  EXPECT_NE(scene.object_box(Viewpoint::kHead, kSize), box_start);
   // Opening the hand drops it onto the table where it is.
-  std::vector<double> q = states.back();
+  std::vector<double> q = drive.state();
   for (std::size_t i = 7; i < 13; ++i) q[i] = 0.0;
-  carried.step(q);
-  EXPECT_FALSE(carried.object_held());
-  EXPECT_NEAR(carried.object_position()[2], start[2], 1e-12);
-  EXPECT_NEAR(carried.object_position()[0], lifted[0], 1e-12);
+  scene.step(q);
+  EXPECT_FALSE(scene.object_held());
+  EXPECT_NEAR(scene.object_position()[2], start[2], 1e-12);
+  EXPECT_NEAR(scene.object_position()[0], lifted[0], 1e-12);
+}
+
+TEST(SyntheticScene, EpisodesDrawTheirWorldsFromTheSeedWithinTheRegions) {
+  const Params params(YAML::Load("{seed: 3, object: {region: [-0.1, 0.1, 0.38, 0.44]}, distractors: {count: [1, 4]}}"),
+                      "scene");
+  std::set<double> xs;
+  for (int e = 0; e < 20; ++e) {
+    const SyntheticScene scene(params, e);
+    const cv::Vec3d p = scene.object_position();
+    EXPECT_GE(p[0], -0.1);
+    EXPECT_LE(p[0], 0.1);
+    EXPECT_GE(p[1], 0.38);
+    EXPECT_LE(p[1], 0.44);
+    EXPECT_EQ(scene.seed(), 3 + e);
+    xs.insert(p[0]);
+    const SyntheticScene again(params, e);
+    EXPECT_EQ(again.object_position(), p) << "the same episode draws the same world";
+  }
+  EXPECT_EQ(xs.size(), 20u);
+}
+
+TEST(SyntheticScene, LightingChangesThePixelsOfTheHandAndTheObject) {
+  const SyntheticScene plain(Params(YAML::Load("{seed: 5}"), "scene"));
+  const SyntheticScene dim(Params(YAML::Load("{seed: 5, lighting: {gain: [0.7, 0.7]}}"), "scene"));
+  cv::Mat a, b, object;
+  plain.render(Viewpoint::kHead, kSize, a);
+  dim.render(Viewpoint::kHead, kSize, b);
+  plain.object_mask(Viewpoint::kHead, kSize, object);
+  ASSERT_GT(cv::countNonZero(object), 20);
+  const cv::Scalar lit = cv::mean(a, object), dark = cv::mean(b, object);
+  EXPECT_NEAR(dark[2], lit[2] * 0.7, 1.0) << "the apple's red under the dimmer light";
+}
+
+TEST(SyntheticScene, AnObstructionHidesPartOfTheObject) {
+  const SyntheticScene open(Params(YAML::Load("{seed: 5}"), "scene"));
+  const SyntheticScene blocked(Params(YAML::Load("{seed: 5, obstruction: {enabled: true}}"), "scene"));
+  cv::Mat seen, hidden;
+  for (Viewpoint v : {Viewpoint::kHead, Viewpoint::kChest}) {
+    open.object_mask(v, kSize, seen);
+    blocked.object_mask(v, kSize, hidden);
+    EXPECT_LT(cv::countNonZero(hidden), cv::countNonZero(seen) * 0.9);
+    EXPECT_GT(cv::countNonZero(hidden), 0) << "partly, not wholly";
+  }
+}
+
+TEST(SyntheticScene, APushMovesTheObjectOnceAndTheExpertStillPicksIt) {
+  SyntheticScene scene(Params(YAML::Load("{seed: 5, push: {enabled: true, distance: [0.04, 0.04]}}"), "scene"));
+  const cv::Vec3d start = scene.object_position();
+  testing::ExpertDrive drive(scene);
+  drive.advance(200);
+  EXPECT_TRUE(scene.object_held());
+  SyntheticScene still(Params(YAML::Load("{seed: 5, push: {enabled: true, distance: [0.04, 0.04]}}"), "scene"));
+  testing::ExpertDrive reach(still);
+  for (int tick = 0; tick < 200 && cv::norm(still.object_position() - start) < 1e-9; ++tick) reach.advance(1);
+  EXPECT_NEAR(cv::norm(still.object_position() - start), 0.04, 1e-9) << "pushed by the configured distance";
+  const cv::Vec3d pushed = still.object_position();
+  for (int tick = 0; tick < 10 && !still.object_held(); ++tick) reach.advance(1);
+  if (!still.object_held()) EXPECT_EQ(still.object_position(), pushed) << "pushed once only";
 }
 
 TEST(SyntheticScene, GroundTruthMasksMatchTheDrawnColours) {

@@ -54,31 +54,38 @@ double uniform(std::mt19937& rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 8) * (1.0 / 16777216.0);
 }
 
-double smoothstep(double u) {
-  u = std::clamp(u, 0.0, 1.0);
-  return u * u * (3 - 2 * u);
+// An axis-aligned rectangle of the table, [x0, x1] x [y0, y1] metres.
+struct Region {
+  double x0, x1, y0, y1;
+  cv::Vec2d sample(std::mt19937& rng) const { return {uniform(rng, x0, x1), uniform(rng, y0, y1)}; }
+};
+
+Region read_region(const Params& params, std::string_view key, const Region& fallback) {
+  const std::vector<double> v = params.numbers(key, {fallback.x0, fallback.x1, fallback.y0, fallback.y1});
+  if (v.size() != 4 || !(v[0] <= v[1] && v[2] <= v[3]) || !std::all_of(v.begin(), v.end(), [](double c) {
+        return std::abs(c) < 10;
+      })) {
+    params.fail(key, "expected [x0, x1, y0, y1] metres with x0 <= x1, y0 <= y1");
+  }
+  return {v[0], v[1], v[2], v[3]};
 }
 
-cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double s) { return a + (b - a) * s; }
+// A count, or a [low, high] range to draw it from; each in 0..16.
+std::array<std::int64_t, 2> read_count(const Params& params, std::string_view key, std::int64_t fallback) {
+  std::vector<double> v;
+  try {
+    v = {static_cast<double>(params.integer(key, fallback))};
+  } catch (const ConfigError&) {
+    v = params.numbers(key);
+  }
+  if (v.size() == 1) v.push_back(v[0]);
+  if (v.size() != 2 || !(v[0] >= 0 && v[0] <= v[1] && v[1] <= 16) || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1])) {
+    params.fail(key, "expected a count or [low, high], whole numbers in 0..16");
+  }
+  return {static_cast<std::int64_t>(v[0]), static_cast<std::int64_t>(v[1])};
+}
 
 cv::Vec3d normalized(const cv::Vec3d& v) { return v * (1.0 / cv::norm(v)); }
-
-// Joint angles (q0, q1, q3, q4) that put the palm at `p`, heading straight ahead (+y).
-void inverse_kinematics(const cv::Vec3d& p, std::span<double> q) {
-  const double dx = p[0], dy = p[1] - kShoulderY, dz = p[2] - kShoulderZ;
-  const double phi = std::atan2(dx, dy);
-  const double rho = std::hypot(dx, dy);
-  const double d = std::clamp(std::hypot(rho, dz), 0.05, kLink1 + kLink2 - 1e-6);
-  const double cos_e = std::clamp((d * d - kLink1 * kLink1 - kLink2 * kLink2) / (2 * kLink1 * kLink2), -1.0, 1.0);
-  const double e = std::acos(cos_e);
-  q[0] = phi;
-  q[1] = std::atan2(dz, rho) + std::atan2(kLink2 * std::sin(e), kLink1 + kLink2 * std::cos(e));
-  q[2] = 0;
-  q[3] = e;
-  q[4] = -phi;
-  q[5] = 0;
-  q[6] = 0;
-}
 
 // --- rasterizing: pixel centres at integer coordinates, exact and allocation-free -------
 
@@ -221,6 +228,29 @@ struct Projector {
   }
 };
 
+// A box standing on the table, centre (x, y), footprint `size` square, `height` tall: the
+// faces that look towards the eye, each convex, shaded by facing (masks: `color` flat).
+void paint_block(const Projector& pr, const cv::Vec3d& eye, cv::Mat& img, cv::Point2d* pts, const cv::Vec3d& block,
+                 double height, const cv::Scalar& color) {
+  const double h = block[2] / 2, x = block[0], y = block[1], z = height;
+  const cv::Vec3d c[8] = {{x - h, y - h, 0}, {x + h, y - h, 0}, {x + h, y + h, 0}, {x - h, y + h, 0},
+                          {x - h, y - h, z}, {x + h, y - h, z}, {x + h, y + h, z}, {x - h, y + h, z}};
+  struct Face {
+    int v[4];
+    cv::Vec3d normal;
+    double shade;
+  };
+  const Face faces[5] = {{{0, 1, 5, 4}, {0, -1, 0}, 0.85}, {{1, 2, 6, 5}, {1, 0, 0}, 0.7},
+                         {{2, 3, 7, 6}, {0, 1, 0}, 0.6},  {{3, 0, 4, 7}, {-1, 0, 0}, 0.7},
+                         {{4, 5, 6, 7}, {0, 0, 1}, 1.0}};
+  for (const Face& f : faces) {
+    if ((eye - c[f.v[0]]).dot(f.normal) <= 0) continue;  // faces away: hidden by the others
+    const cv::Vec3d quad[4] = {c[f.v[0]], c[f.v[1]], c[f.v[2]], c[f.v[3]]};
+    const bool mask = img.channels() == 1;
+    fill_convex(img, pts, pr.polygon(quad, 4, pts), mask ? color : color * f.shade);
+  }
+}
+
 cv::Matx33d look_at(const cv::Vec3d& eye, const cv::Vec3d& target) {
   const cv::Vec3d forward = normalized(target - eye);
   cv::Vec3d right = forward.cross(cv::Vec3d(0, 0, 1));
@@ -256,8 +286,30 @@ cv::Vec3d SyntheticScene::hand_position_for(std::span<const double> q) {
   return {rho * std::sin(q[0]), kShoulderY + rho * std::cos(q[0]), z};
 }
 
-SyntheticScene::SyntheticScene(const Params& scene) {
-  const std::int64_t seed = scene.integer("seed", 7);
+void SyntheticScene::joints_for(const cv::Vec3d& p, std::span<double> q) {
+  const double dx = p[0], dy = p[1] - kShoulderY, dz = p[2] - kShoulderZ;
+  const double phi = std::atan2(dx, dy);
+  const double rho = std::hypot(dx, dy);
+  const double d = std::clamp(std::hypot(rho, dz), 0.05, kLink1 + kLink2 - 1e-6);
+  const double cos_e = std::clamp((d * d - kLink1 * kLink1 - kLink2 * kLink2) / (2 * kLink1 * kLink2), -1.0, 1.0);
+  const double e = std::acos(cos_e);
+  q[0] = phi;
+  q[1] = std::atan2(dz, rho) + std::atan2(kLink2 * std::sin(e), kLink1 + kLink2 * std::cos(e));
+  q[2] = 0;
+  q[3] = e;
+  q[4] = -phi;
+  q[5] = 0;
+  q[6] = 0;
+}
+
+bool SyntheticScene::within_grasp(const cv::Vec3d& palm, const cv::Vec3d& object) {
+  const cv::Vec3d d = object - palm;
+  return std::hypot(d[0], d[1]) < kGraspReach && std::abs(d[2]) < kGraspHeight;
+}
+
+SyntheticScene::SyntheticScene(const Params& scene, std::int64_t episode) {
+  name_ = scene.string("name", "scene");
+  seed_ = scene.integer("seed", 7) + episode;
   const std::int64_t width = scene.integer("width", 640), height = scene.integer("height", 480);
   if (width < 16 || width > 8192) scene.fail("width", "must lie in 16..8192");
   if (height < 16 || height > 8192) scene.fail("height", "must lie in 16..8192");
@@ -271,11 +323,13 @@ SyntheticScene::SyntheticScene(const Params& scene) {
   table_size_ = {table[0], table[1]};
   arm_color_ = cv::Scalar(110, 110, 110);
 
-  std::mt19937 rng(static_cast<std::uint32_t>(seed));
+  // Every random choice of the episode comes from this one generator, in a fixed order.
+  std::mt19937 rng(static_cast<std::uint32_t>(seed_));
   const Params object = scene.child("object");
   object_color_ = read_color(object, "color", cv::Scalar(30, 30, 200));
   object_radius_ = positive(object, "radius", 0.035);
-  cv::Vec2d object_xy(uniform(rng, -0.15, 0.15), uniform(rng, 0.36, 0.48));
+  const Region object_region = read_region(object, "region", {-0.12, 0.12, 0.36, 0.46});
+  cv::Vec2d object_xy = object_region.sample(rng);
   if (object.has("position")) {
     const std::vector<double> p = object.numbers("position");
     if (p.size() != 2 || !std::isfinite(p[0]) || !std::isfinite(p[1])) object.fail("position", "expected [x, y] in metres");
@@ -284,13 +338,14 @@ SyntheticScene::SyntheticScene(const Params& scene) {
     object.numbers("position", {});
   }
   object.reject_unknown();
-  object_rest_ = {object_xy[0], object_xy[1], object_radius_};
-  object_ = object_rest_;
+  object_ = {object_xy[0], object_xy[1], object_radius_};
 
   const Params distractors = scene.child("distractors");
-  const std::int64_t count = distractors.integer("count", 3);
-  if (count < 0 || count > 16) distractors.fail("count", "must lie in 0..16");
+  const std::array<std::int64_t, 2> count_range = read_count(distractors, "count", 3);
+  const std::int64_t count =
+      count_range[0] + static_cast<std::int64_t>(rng() % static_cast<std::uint32_t>(count_range[1] - count_range[0] + 1));
   const double size = positive(distractors, "size", 0.05);
+  const Region distractor_region = read_region(distractors, "region", {-0.4, 0.4, 0.12, 0.7});
   std::vector<cv::Scalar> colors = {cv::Scalar(200, 90, 40), cv::Scalar(60, 160, 60), cv::Scalar(180, 60, 140)};
   if (distractors.has("colors")) {
     // A flat list of BGR triples: [b, g, r, b, g, r, ...] (Params reads flat number lists).
@@ -313,7 +368,7 @@ SyntheticScene::SyntheticScene(const Params& scene) {
     d.round = (i % 2) == 1;
     d.color = colors[static_cast<std::size_t>(i) % colors.size()];
     for (int attempt = 0; attempt < 1000; ++attempt) {
-      d.position = {uniform(rng, -0.4, 0.4), uniform(rng, 0.12, 0.7)};
+      d.position = distractor_region.sample(rng);
       bool free = cv::norm(d.position - object_xy) > 0.14;
       for (const Distractor& other : distractors_) free = free && cv::norm(d.position - other.position) > 0.12;
       if (free) break;
@@ -328,7 +383,59 @@ SyntheticScene::SyntheticScene(const Params& scene) {
   finger_length_ = positive(hand, "finger_length", 0.07);
   hand.reject_unknown();
 
-  inverse_kinematics(cv::Vec3d(0.0, 0.22, 0.22), home_);
+  // Lighting: every drawn colour times a gain (seeded within the range), plus a tint.
+  const Params lighting = scene.child("lighting");
+  const std::vector<double> gain = lighting.numbers("gain", {1.0, 1.0});
+  if (gain.size() != 2 || !(gain[0] > 0 && gain[0] <= gain[1] && gain[1] <= 4)) {
+    lighting.fail("gain", "expected [low, high] with 0 < low <= high <= 4");
+  }
+  const double light = uniform(rng, gain[0], gain[1]);
+  const std::vector<double> tint = lighting.numbers("tint", {0, 0, 0});
+  if (tint.size() != 3) lighting.fail("tint", "expected [b, g, r] offsets");
+  for (double t : tint) {
+    if (!(t >= -255 && t <= 255)) lighting.fail("tint", "offsets must lie in -255..255");
+  }
+  lighting.reject_unknown();
+  const auto lit = [&](cv::Scalar& c) {
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * light + tint[static_cast<std::size_t>(k)], 0.0, 255.0);
+  };
+  for (cv::Scalar* c : {&table_color_, &floor_color_, &object_color_, &hand_color_, &hand_shade_, &arm_color_}) lit(*c);
+  for (Distractor& d : distractors_) lit(d.color);
+  texture_gain_ = 10 * light;
+
+  // Obstruction: a block standing in front of the object (between the robot and it), drawn
+  // over it: it hides part of the object from the fixed views. It does not collide.
+  const Params obstruction = scene.child("obstruction");
+  if (obstruction.flag("enabled", false)) {
+    const double block = positive(obstruction, "size", 0.05);
+    obstruction_height_ = positive(obstruction, "height", 0.09);
+    const double side = uniform(rng, -1, 1) * object_radius_;
+    obstruction_ = {object_xy[0] + side, object_xy[1] - object_radius_ - block / 2 - 0.01, block};
+    obstruction_color_ = cv::Scalar(40, 140, 170);
+    lit(obstruction_color_);
+  } else {
+    obstruction.number("size", 0);
+    obstruction.number("height", 0);
+  }
+  obstruction.reject_unknown();
+
+  // Dynamic impact: the object slides once, when the palm first comes this close to it.
+  const Params push = scene.child("push");
+  if (push.flag("enabled", false)) {
+    push_at_ = positive(push, "at_distance", 0.12);
+    const std::vector<double> distance = push.numbers("distance", {0.03, 0.05});
+    if (distance.size() != 2 || !(distance[0] >= 0 && distance[0] <= distance[1] && distance[1] < 0.3)) {
+      push.fail("distance", "expected [low, high] metres, 0 <= low <= high < 0.3");
+    }
+    const double angle = uniform(rng, 0, 2 * kPi), length = uniform(rng, distance[0], distance[1]);
+    push_ = {length * std::cos(angle), length * std::sin(angle), 0};
+  } else {
+    push.number("at_distance", 0);
+    push.numbers("distance", {});
+  }
+  push.reject_unknown();
+
+  joints_for(cv::Vec3d(0.0, 0.22, 0.22), home_);
   if (scene.has("home")) {
     const std::vector<double> h = scene.numbers("home");
     if (h.size() != kStateDim) scene.fail("home", "expected " + std::to_string(kStateDim) + " numbers");
@@ -378,13 +485,17 @@ void SyntheticScene::step(std::span<const double> q) {
     if (closure < 0.4) {
       held_ = false;
       object_ = {object_[0], object_[1], object_radius_};
-      object_rest_ = object_;
     } else {
       object_ = hand + held_offset_;
     }
-  } else if (closure > 0.6) {
+  } else {
     const cv::Vec3d d = object_ - hand;
-    if (std::hypot(d[0], d[1]) < 0.06 && std::abs(d[2]) < 0.08) {
+    if (push_at_ > 0 && !pushed_ && std::hypot(d[0], d[1]) < push_at_) {
+      pushed_ = true;
+      object_ += push_;
+      return;
+    }
+    if (closure > 0.6 && within_grasp(hand, object_)) {
       held_ = true;
       held_offset_ = d;
     }
@@ -436,7 +547,7 @@ void SyntheticScene::paint(Viewpoint view, cv::Size size, cv::Mat& img, bool mas
         double offset = 0;
         if (ray[2] < -1e-9) {
           const double t = -camera.eye[2] / ray[2];
-          offset = 10 * table_texture(camera.eye[0] + t * ray[0], camera.eye[1] + t * ray[1]);
+          offset = texture_gain_ * table_texture(camera.eye[0] + t * ray[0], camera.eye[1] + t * ray[1]);
         }
         row[x] = cv::Vec3b(cv::saturate_cast<std::uint8_t>(table_color_[0] + offset),
                            cv::saturate_cast<std::uint8_t>(table_color_[1] + offset),
@@ -467,6 +578,7 @@ void SyntheticScene::paint(Viewpoint view, cv::Size size, cv::Mat& img, bool mas
   cv::Point2d c;
   double r = 0;
   if (pr.sphere(object_, object_radius_, c, r)) fill_disk(img, c, r, value(Layer::kObject, object_color_));
+  if (obstruction_[2] > 0) paint_block(pr, camera.eye, img, pts, obstruction_, obstruction_height_, value(Layer::kObstruction, obstruction_color_));
 
   // The forearm as a grey rod (not part of the hand mask; the upper arm is out of the way).
   const cv::Vec3d hand = hand_position_for(q_);
@@ -567,39 +679,6 @@ double SyntheticScene::hand_closure() const {
   double closure = 0;
   for (std::size_t i = 0; i < 5; ++i) closure += std::clamp(q_[kArmJoints + i], 0.0, 1.0);
   return closure / 5;
-}
-
-void SyntheticScene::demonstration_target(std::span<const double> q, double t, std::span<double> target) const {
-  if (target.size() < kStateDim) {
-    throw Error("demonstration_target: the target has " + std::to_string(target.size()) + " values, fewer than " +
-                std::to_string(kStateDim));
-  }
-  for (std::size_t i = kStateDim; i < target.size(); ++i) target[i] = i < q.size() ? q[i] : 0.0;
-  cv::Vec3d rest;
-  {
-    std::lock_guard lock(mutex_);
-    rest = object_rest_;
-  }
-  const cv::Vec3d start = hand_position_for(home_);
-  // The palm slightly behind the object, so the fingers close over it.
-  const cv::Vec3d grasp = rest + cv::Vec3d(0, -0.04, 0.03);
-  const cv::Vec3d above = grasp + cv::Vec3d(0, 0, 0.15);
-  const cv::Vec3d lifted = grasp + cv::Vec3d(0, 0, 0.15);
-  cv::Vec3d palm;
-  double closure = 0;
-  if (t < 2.0) {
-    palm = lerp(start, above, smoothstep(t / 2.0));
-  } else if (t < 3.5) {
-    palm = lerp(above, grasp, smoothstep((t - 2.0) / 1.5));
-  } else if (t < 4.5) {
-    palm = grasp;
-    closure = smoothstep(t - 3.5);
-  } else {
-    palm = lerp(grasp, lifted, smoothstep((t - 4.5) / 2.0));
-    closure = 1;
-  }
-  inverse_kinematics(palm, target);
-  for (std::size_t i = 0; i < kHandDof; ++i) target[kArmJoints + i] = closure;
 }
 
 }  // namespace omni::robot

@@ -5,14 +5,26 @@
 // state vector.
 //
 //   scene:                        # the config section this reads (every key optional)
-//     seed: 7                     # places the object and distractors
+//     name: train                 # the variant's name, for reports (eval.json)
+//     seed: 7                     # episode/trial i draws its world from seed + i: where the
+//                                 #   object and distractors lie, how many, the light, the push
 //     width: 640                  # default image size of the synthetic views
 //     height: 480
 //     table_color: [150, 140, 120]        # BGR, low saturation (never mistaken for a prompt)
 //     floor_color: [70, 70, 70]
 //     table_size: [1.0, 0.8]              # metres: x across, y away from the robot
-//     object: {color: [30, 30, 200], radius: 0.035, position: [0.05, 0.42]}  # position: seeded if absent
-//     distractors: {count: 3, size: 0.05, colors: [200, 90, 40, 60, 160, 60, 180, 60, 140]}  # BGR triples
+//     object: {color: [30, 30, 200], radius: 0.035,
+//              region: [-0.12, 0.12, 0.36, 0.46],   # [x0, x1, y0, y1]: where the seed places it
+//              position: [0.05, 0.42]}               # fixed instead (optional)
+//     distractors: {count: 3, size: 0.05,           # count: N or [low, high] (seeded)
+//                   region: [-0.4, 0.4, 0.12, 0.7], # kept 0.14 m from the object
+//                   colors: [200, 90, 40, 60, 160, 60, 180, 60, 140]}  # BGR triples
+//     lighting: {gain: [1, 1], tint: [0, 0, 0]}   # every colour drawn x gain (seeded in [low, high]) + tint
+//     obstruction: {enabled: false, size: 0.05, height: 0.09}  # a block in front of the object,
+//                                 #   drawn over it (hides part of it; it does not collide)
+//     push: {enabled: false, at_distance: 0.12, distance: [0.03, 0.05]}  # dynamic impact: the
+//                                 #   object slides once (seeded direction and length) when the
+//                                 #   palm first comes within at_distance of it (horizontally)
 //     hand: {color: [120, 170, 230], palm_radius: 0.03, finger_length: 0.07}
 //     home: [13 numbers]                  # the rest state (default: arm above the table, hand open)
 //     viewpoints:                         # optional overrides of the camera poses
@@ -35,8 +47,8 @@
 // finger shortens and folds towards the middle as it closes. The hand's closure is the mean
 // of DOF 0..4.
 //
-// Grasp: when the hand's closure exceeds 0.6 with the palm within 0.06 m (horizontally) and
-// 0.08 m (vertically) of the object, the object is held: it keeps its offset to the hand and
+// Grasp: when the hand's closure exceeds 0.6 with the palm within kGraspReach (horizontally)
+// and kGraspHeight (vertically) of the object, the object is held: it keeps its offset to the hand and
 // moves with it. Opening the hand below 0.4 drops it back onto the table where it is.
 //
 // Determinism: the scene's state changes only in step(q); the pictures are a function of
@@ -68,11 +80,15 @@ class SyntheticScene {
   static constexpr std::size_t kArmJoints = 7;
   static constexpr std::size_t kHandDof = 6;
   static constexpr std::size_t kStateDim = kArmJoints + kHandDof;
+  static constexpr double kGraspReach = 0.06, kGraspHeight = 0.08;  // metres, palm to object centre
 
-  // Reads the scene section (reject_unknown included). Throws ConfigError.
-  explicit SyntheticScene(const Params& scene);
+  // Reads the scene section (reject_unknown included); `episode` picks the world drawn from
+  // seed + episode. Throws ConfigError.
+  explicit SyntheticScene(const Params& scene, std::int64_t episode = 0);
 
   cv::Size default_size() const { return default_size_; }
+  const std::string& name() const { return name_; }
+  std::int64_t seed() const { return seed_; }  // the seed this world was drawn from
   // The rest state (kStateDim values): where the demonstration starts.
   std::span<const double> home() const { return home_; }
 
@@ -100,15 +116,15 @@ class SyntheticScene {
   bool object_held() const;
   double hand_closure() const;
 
-  // The scripted "teleoperator" of the simulated robot, a function of time only (so a
-  // recording is repeatable): from home reach above the object (0-2 s), descend (2-3.5 s),
-  // close the hand (3.5-4.5 s), lift (4.5-6.5 s), hold. Writes kStateDim joint targets
-  // (values of `target` past kStateDim copy `q`). The object position is the scene's
-  // current one.
-  void demonstration_target(std::span<const double> q, double t_seconds, std::span<double> target) const;
-
   // The hand position forward kinematics gives for `q` (kArmJoints values at least).
   static cv::Vec3d hand_position_for(std::span<const double> q);
+  // Inverse kinematics: arm joints (kArmJoints values into q) that put the palm at `palm`,
+  // the hand heading straight ahead (+y); the rolls q2, q5, q6 are 0.
+  static void joints_for(const cv::Vec3d& palm, std::span<double> q);
+  // The grasp rule's distance test: is the palm close enough to the object to hold it?
+  static bool within_grasp(const cv::Vec3d& palm, const cv::Vec3d& object);
+  // Where the object lies on the table when it is not held: its centre's height.
+  double object_rest_height() const { return object_radius_; }
 
  private:
   struct Camera {
@@ -122,17 +138,25 @@ class SyntheticScene {
     bool round = false;
     cv::Scalar color;
   };
-  enum class Layer { kTable, kDistractor, kObject, kArm, kHand };
+  enum class Layer { kTable, kDistractor, kObject, kObstruction, kArm, kHand };
 
   Camera camera_for(Viewpoint view) const;
   // Paints every layer into `img` (CV_8UC3 colours, or CV_8UC1 with 255 for `only` and 0 for
   // every other layer drawn over it).
   void paint(Viewpoint view, cv::Size size, cv::Mat& img, bool mask_of_layer, Layer only) const;
 
+  std::string name_;
+  std::int64_t seed_ = 0;
   cv::Size default_size_{640, 480};
   cv::Vec2d table_size_{1.0, 0.8};
   cv::Scalar table_color_, floor_color_, object_color_, hand_color_, hand_shade_, arm_color_;
   double object_radius_ = 0.035;
+  double texture_gain_ = 10;                 // the table texture's brightness amplitude
+  cv::Vec3d obstruction_{0, 0, 0};           // x, y, size (size 0: none)
+  double obstruction_height_ = 0;
+  cv::Scalar obstruction_color_;
+  double push_at_ = 0;                       // 0: no push
+  cv::Vec3d push_{0, 0, 0};
   double palm_radius_ = 0.035, finger_length_ = 0.07;
   std::vector<Distractor> distractors_;
   std::array<double, kStateDim> home_{};
@@ -142,10 +166,10 @@ class SyntheticScene {
   // The world's state (guarded: views may be grabbed from several threads).
   mutable std::mutex mutex_;
   std::array<double, kStateDim> q_{};
-  cv::Vec3d object_rest_{};  // where the object last lay on the table (the demonstration's goal)
   cv::Vec3d object_{};
   cv::Vec3d held_offset_{};
   bool held_ = false;
+  bool pushed_ = false;
 };
 
 }  // namespace omni::robot

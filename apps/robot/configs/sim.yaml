@@ -5,6 +5,7 @@
 #   omni-robot run    --config apps/robot/configs/sim.yaml --duration 10 --output-dir runs/sim
 #   omni-robot record --config apps/robot/configs/sim.yaml --output-dir runs/episodes
 #   omni-robot replay --config apps/robot/configs/sim.yaml --output-dir runs/replay
+#   omni-robot eval   --config apps/robot/configs/sim.yaml --output-dir runs/eval
 #
 # Size of the demo: the machine this was tuned on has 2 shared CPU cores, where the paper's
 # full policy (ResNet18, 3 x 240x320, d_model 512, T = 50) takes 100+ ms per tick, more than
@@ -21,9 +22,14 @@ cameras:                      # one per model view; names must match the model's
   - {name: cam_wrist, source: synthetic, viewpoint: wrist, width: 160, height: 120}
 
 scene:                        # the synthetic world (camera/synthetic_scene.h); every key optional
-  seed: 7                     # places the object and the distractors
+  name: train                 # the training distribution; variants: sim_new_scene.yaml,
+                              #   sim_obstruction.yaml, sim_dynamic.yaml (the paper's test conditions)
+  seed: 7                     # episode i of record draws its world from seed + i; eval uses eval.seed
   width: 160                  # default view size
   height: 120
+  object: {region: [-0.12, 0.12, 0.36, 0.46]}   # where the apple may lie (x0, x1, y0, y1 metres)
+  distractors: {count: [2, 4]}
+  lighting: {gain: [0.9, 1.1]}
   # the rest state: the hand above the table, open (the arm's initial position below matches)
   home: [0.0, 0.5991, 0.0, 2.0957, 0.0, 0.0, 0.0, 0, 0, 0, 0, 0, 0]
 
@@ -103,11 +109,16 @@ outputs:
   histogram: true             # latency_histogram.png
 
 record:                       # omni-robot record (record/record_mode.cpp)
-  episodes: 2
-  episode_s: 8
-  reset_s: 2
-  teleop: auto                # scripted with the synthetic scene and simulated limbs
+  episodes: 50                # the paper's count of demonstrations for picking apples
+  episode_s: 6                # the scripted expert picks and lifts in about 4 s
+  teleop: auto                # scripted (the closed-loop expert) with the synthetic scene and simulated limbs
   store: masked               # frames as the policy sees them (masking above), so training matches inference
+
+eval:                         # omni-robot eval (eval/eval_mode.cpp)
+  trials: 20
+  seed: 1000                  # trial i's world: seed 1000 + i (held out: record uses 7 ... 56)
+  time_limit_s: 10
+  video_trials: 2             # annotated.avi shows the first two trials
 
 replay:                       # omni-robot replay (record/replay_mode.cpp)
   episodes: ../../../build/demo/episodes   # what scripts/demo.sh records

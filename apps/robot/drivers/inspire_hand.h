@@ -96,6 +96,7 @@ class FrameDecoder {
 
 class InspireHand final : public DeviceLimb {
  public:
+  LimbKind kind() const override { return {LimbPart::kHand, false}; }
   struct Stats {
     std::uint64_t reads = 0, writes = 0, frames_rejected = 0, connects = 0;
   };

@@ -84,6 +84,7 @@ using CanTransportFactory = std::function<std::unique_ptr<CanTransport>()>;
 
 class LinkerHandL10 final : public DeviceLimb {
  public:
+  LimbKind kind() const override { return {LimbPart::kHand, false}; }
   struct Stats {
     std::uint64_t reads = 0, commands = 0, frames_rejected = 0, fault_checks = 0, connects = 0;
   };

@@ -106,6 +106,7 @@ class LineBuffer {
 
 class RealmanArm final : public DeviceLimb {
  public:
+  LimbKind kind() const override { return {LimbPart::kArm, false}; }
   struct Stats {
     std::uint64_t frames_sent = 0;
     std::uint64_t frames_clamped = 0;   // sent, after clamping at least one joint

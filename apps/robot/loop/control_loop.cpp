@@ -54,28 +54,46 @@ ControlLoop::ControlLoop(const LoopSettings& settings, LoopDevices devices, Cloc
       robot_state_(robot_state),
       last_command_(devices_.robot->dof()),
       dof_(devices_.robot->dof()),
-      info_(devices_.policy->info()),
+      chunk_size_(devices_.actor->chunk_size()),
       observations_(4, Observation{std::vector<Frame>(devices_.cameras.size()), std::vector<double>(dof_, 0.0)}),
-      chunks_(8, Chunk{std::vector<float>(static_cast<std::size_t>(info_.chunk_size * info_.action_dim)), 0, 0}),
-      ensembler_(static_cast<std::size_t>(info_.chunk_size), static_cast<std::size_t>(info_.action_dim),
-                 settings.ensemble_k),
+      chunks_(8, Chunk{std::vector<float>(chunk_size_ * dof_), 0, 0}),
+      ensembler_(chunk_size_, dof_, settings.ensemble_k),
       limiter_(devices_.robot->limits().max_velocity, devices_.robot->limits().max_acceleration, settings.policy_period),
       safety_(devices_.robot->limits()),
       watchdog_(settings.watchdog),
       metrics_(metrics_capacity),
       stamps_(devices_.cameras.size()),
+      chunk_(chunk_size_ * dof_),
       measured_(dof_),
       target_(dof_),
       candidate_(dof_),
       command_(dof_) {
-  check(devices_.pipeline && devices_.policy && devices_.robot, "control loop: missing devices");
-  check(devices_.cameras.size() == info_.camera_names.size(), "control loop: one camera per model view is needed");
-  check(static_cast<std::size_t>(info_.action_dim) == dof_ && static_cast<std::size_t>(info_.state_dim) == dof_,
-        "control loop: the model's state/action size does not match the robot's DOF");
   check(robot_state_.size() == dof_, "control loop: the robot state mailbox has the wrong size");
   metrics_.capture_thread.period = settings.camera_period;
   metrics_.policy_thread.period = settings.policy_period;
   metrics_.command_thread.period = settings.command_period;
+}
+
+std::vector<ScheduledStage> ControlLoop::stages(Nanos t0) {
+  start(t0);
+  return {{capture_start(), settings_.camera_period, &metrics_.capture_thread, [this](Nanos d) { capture_tick(d); }},
+          {policy_start(), settings_.policy_period, &metrics_.policy_thread, [this](Nanos d) { action_tick(d); }},
+          {command_start(), settings_.command_period, &metrics_.command_thread, [this](Nanos d) { command_tick(d); }}};
+}
+
+Run ControlLoop::run(std::vector<ScheduledStage> extra) {
+  Run r;
+  r.start = [this, extra = std::move(extra)](Nanos t0) {
+    std::vector<ScheduledStage> all = stages(t0);
+    for (ScheduledStage s : extra) {
+      s.start += t0;
+      all.insert(all.end() - 1, std::move(s));
+    }
+    return all;
+  };
+  r.realtime_priority = settings_.realtime_priority;
+  r.lock_memory = settings_.lock_memory;
+  return r;
 }
 
 std::int64_t ControlLoop::policy_step_at(Nanos t) const {
@@ -113,7 +131,7 @@ void ControlLoop::capture_tick(Nanos /*deadline*/) {
   metrics_.capture.record(stopwatch_.now() - began);
 }
 
-void ControlLoop::policy_tick(Nanos deadline) {
+void ControlLoop::action_tick(Nanos deadline) {
   ++policy_ticks_;
   Observation* observation = observations_.read_latest();
   if (!observation) {
@@ -128,24 +146,18 @@ void ControlLoop::policy_tick(Nanos deadline) {
   }
   const Nanos camera_stamp = *std::min_element(stamps_.begin(), stamps_.end());
 
-  const Nanos t_mask = stopwatch_.now();
-  devices_.pipeline->process(observation->frames, devices_.policy->images());
-  std::span<float> state = devices_.policy->state();
-  for (std::size_t d = 0; d < dof_; ++d) state[d] = static_cast<float>(observation->state[d]);
-  const Nanos t_infer = stopwatch_.now();
-  devices_.policy->run();
-  const Nanos t_done = stopwatch_.now();
-  metrics_.mask.record(t_infer - t_mask);
-  metrics_.inference.record(t_done - t_infer);
+  ActTiming timing;
+  devices_.actor->act(*observation, chunk_, timing);
+  metrics_.mask.record(timing.mask);
+  metrics_.inference.record(timing.inference);
 
   if (devices_.annotation) offer_annotation(*observation, now);
   observations_.release();
 
-  // The slow-policy check is on the loop clock (mask + inference): simulated time does not
+  // The slow-stage check is on the loop clock (mask + inference): simulated time does not
   // move while the stage computes, so a simulated run never depends on the host's speed.
   if (!watchdog_.inference_in_time(clock_.now() - now)) return;
-  const std::span<const float> actions = devices_.policy->actions();
-  if (!SafetyFilter::all_finite(actions)) {
+  if (!SafetyFilter::all_finite(chunk_)) {
     ++nonfinite_chunks_;  // never enters the ensemble: the command stage holds when none arrive
     return;
   }
@@ -154,7 +166,7 @@ void ControlLoop::policy_tick(Nanos deadline) {
     ++chunk_queue_full_;
     return;
   }
-  std::copy(actions.begin(), actions.end(), chunk->actions.begin());
+  std::copy(chunk_.begin(), chunk_.end(), chunk->actions.begin());
   chunk->step = policy_step_at(deadline);
   chunk->camera_stamp = camera_stamp;
   chunks_.publish();
@@ -167,14 +179,18 @@ void ControlLoop::offer_annotation(const Observation& observation, Nanos now) {
     tick.masks.resize(views);
     for (std::size_t i = 0; i < views; ++i) {
       observation.frames[i].bgr.copyTo(tick.views[i]);  // reuses the slot's buffer once sized
-      devices_.pipeline->mask(i).copyTo(tick.masks[i]);
+      const cv::Mat* mask = devices_.actor->mask(i);
+      if (mask) {
+        mask->copyTo(tick.masks[i]);
+      } else {
+        tick.masks[i].release();
+      }
     }
-    const std::span<const float> attention = devices_.policy->spatial_attention();
+    const std::span<const float> attention = devices_.actor->attention();
     tick.attention.assign(attention.begin(), attention.end());
-    tick.attention_height = info_.attention_height;
-    tick.attention_width = info_.attention_width;
-    const std::span<const float> chunk = devices_.policy->actions();
-    tick.chunk.assign(chunk.begin(), chunk.end());
+    tick.attention_height = devices_.actor->attention_height();
+    tick.attention_width = devices_.actor->attention_width();
+    tick.chunk.assign(chunk_.begin(), chunk_.end());
     tick.command.resize(dof_);
     last_command_.read(tick.command);
     tick.stamp = now - t0_;  // time since the start of the run

@@ -1,14 +1,15 @@
 // The closed loop's three stages over the devices of a run, independent of who calls them:
 //   capture_tick   one frame per view (model view order) + the robot state at that moment
-//                  -> SPSC -> policy
-//   policy_tick    newest observation: stale check, mask + pack (ImagePipeline), inference,
-//                  finiteness and slow-policy checks -> SPSC -> command; a copy of the tick
-//                  to the annotation worker
+//                  -> SPSC -> action stage
+//   action_tick    newest observation: stale check, the action stage (loop/action_stage.h:
+//                  the policy's mask + pack + inference, or a teleoperator), finiteness and
+//                  slow-stage checks -> SPSC -> command; a copy of the tick to the
+//                  annotation worker
 //   command_tick   read the robot, take new chunks into the temporal ensembler, watchdog,
 //                  ensembled target at the current policy step -> motion limiter ->
 //                  interpolated command -> safety filter -> robot, action log
-// The realtime scheduler runs each stage on its own periodic thread; the simulated one calls
-// them in deadline order on one thread (loop/scheduler.h). Decisions use the loop clock
+// stages() lists them for a scheduler (loop/scheduler.h): the realtime one runs each on its
+// own periodic thread, the simulated one calls them in deadline order on one thread. Decisions use the loop clock
 // only; the stage latencies are measured on a separate stopwatch (the real clock), which
 // never feeds back into the loop, so simulated runs repeat bit for bit.
 //
@@ -35,17 +36,17 @@
 #include "core/clock.h"
 #include "core/params.h"
 #include "loop/action_log.h"
+#include "loop/action_stage.h"
 #include "loop/annotation_worker.h"
 #include "loop/metrics.h"
 #include "loop/motion_limiter.h"
 #include "loop/safety.h"
+#include "loop/scheduler.h"
 #include "loop/spsc_queue.h"
 #include "loop/state_mailbox.h"
 #include "loop/temporal_ensembler.h"
 #include "loop/watchdog.h"
-#include "policy/policy.h"
 #include "robot/robot.h"
-#include "vision/image_pipeline.h"
 
 namespace omni::robot {
 
@@ -67,8 +68,7 @@ struct LoopSettings {
 // What the loop drives; owned by the caller, alive for the loop's lifetime.
 struct LoopDevices {
   std::vector<Camera*> cameras;  // in the model's view order
-  ImagePipeline* pipeline = nullptr;
-  Policy* policy = nullptr;
+  ActionStage* actor = nullptr;  // the policy stage or a teleoperator
   Robot* robot = nullptr;
   AnnotationWorker* annotation = nullptr;  // optional
   ActionLog* actions = nullptr;            // optional
@@ -89,8 +89,15 @@ class ControlLoop {
   Nanos command_start() const { return t0_; }
 
   void capture_tick(Nanos deadline);
-  void policy_tick(Nanos deadline);
+  void action_tick(Nanos deadline);
   void command_tick(Nanos deadline);
+
+  // The three stages for a scheduler, from t0: start(t0) first, then capture, action,
+  // command (at equal deadlines in that order).
+  std::vector<ScheduledStage> stages(Nanos t0);
+  // The run a scheduler drives: this loop's stages plus `extra` ones (their start is an
+  // offset from t0; listed before the command stage, which stops last).
+  Run run(std::vector<ScheduledStage> extra = {});
 
   // Hold, close the action log and the robot. Never throws.
   void finish() noexcept;
@@ -108,10 +115,6 @@ class ControlLoop {
   MetricCounters counters() const;
 
  private:
-  struct Observation {
-    std::vector<Frame> frames;
-    std::vector<double> state;
-  };
   struct Chunk {
     std::vector<float> actions;
     std::int64_t step = 0;
@@ -129,7 +132,7 @@ class ControlLoop {
   StateMailbox& robot_state_;
   StateMailbox last_command_;
   std::size_t dof_ = 0;
-  PolicyInfo info_;
+  std::size_t chunk_size_ = 0;
 
   SpscQueue<Observation> observations_;
   SpscQueue<Chunk> chunks_;
@@ -143,8 +146,9 @@ class ControlLoop {
   std::atomic<bool> input_ended_{false};
   bool started_ = false;
 
-  // policy thread
+  // action thread
   std::vector<Nanos> stamps_;
+  std::vector<float> chunk_;  // the action stage's output, before it is queued
   std::uint64_t policy_ticks_ = 0, no_observation_ticks_ = 0, nonfinite_chunks_ = 0, chunk_queue_full_ = 0;
   // capture thread
   std::uint64_t observation_queue_full_ = 0;

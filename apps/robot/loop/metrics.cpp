@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 
+#include "core/durable_file.h"
 #include "omni/error.h"
 
 namespace omni::robot {
@@ -125,14 +124,7 @@ void write_metrics_json(const std::string& path, const LoopMetrics& metrics, con
             (i + 1 < counters.size() ? ",\n" : "\n");
   }
   json += "  }\n}\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    check(static_cast<bool>(f), "cannot write " + tmp);
-    f << json;
-    check(static_cast<bool>(f), "cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
+  write_file_durably(path, json);
 }
 
 }  // namespace omni::robot

@@ -11,57 +11,26 @@
 //     actions: true              # actions.npy: every command sent (float64 [n, 1 + dof], col 0 = s)
 //     histogram: true            # latency_histogram.png
 //     ...                        # plus the annotator's keys (viz/annotator.h)
-//   record: {...}  replay: {...} # other modes' sections: accepted and ignored here
+//   record: {...}  replay: {...}  eval: {...}   # other modes' sections: accepted and ignored here
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <optional>
 
-#include "camera/camera.h"
-#include "camera/synthetic_scene.h"
 #include "loop/action_log.h"
 #include "loop/annotation_worker.h"
 #include "loop/control_loop.h"
-#include "loop/scheduler.h"
+#include "loop/rig.h"
 #include "modes.h"
 #include "policy/policy.h"
-#include "robot/robot.h"
+#include "policy/policy_stage.h"
 #include "viz/annotator.h"
 
 namespace omni::robot {
 
 namespace {
-
-// The cameras in the model's view order; a ConfigError naming cameras[i] for a view the
-// model does not have, a view given twice, or a model view without a camera.
-std::vector<const Params*> cameras_in_model_order(const Params& config, const std::vector<Params>& specs,
-                                                  const std::vector<std::string>& views) {
-  if (specs.empty()) config.fail("cameras", "missing (one camera per model view: " + [&] {
-    std::string s;
-    for (const auto& v : views) s += (s.empty() ? "" : ", ") + v;
-    return s;
-  }() + ")");
-  std::map<std::string, const Params*> by_name;
-  for (const Params& spec : specs) {
-    const std::string name = spec.string("name");
-    if (std::find(views.begin(), views.end(), name) == views.end()) {
-      std::string known;
-      for (const auto& v : views) known += (known.empty() ? "" : ", ") + v;
-      spec.fail("name", "'" + name + "' is not a view of the model (its views: " + known + ")");
-    }
-    if (!by_name.emplace(name, &spec).second) spec.fail("name", "'" + name + "' is given twice");
-  }
-  std::vector<const Params*> ordered;
-  for (const std::string& view : views) {
-    auto it = by_name.find(view);
-    if (it == by_name.end()) config.fail("cameras", "no camera for the model's view '" + view + "'");
-    ordered.push_back(it->second);
-  }
-  return ordered;
-}
 
 void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const SafetyFilter& safety,
                   const ImagePipeline::Counters& masks) {
@@ -85,18 +54,14 @@ void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const
 
 int run_closed_loop(const Params& config, const AppOptions& options) {
   // --- every section, checked before anything starts --------------------------------
-  const std::vector<Params> camera_specs = config.list("cameras");
-  const bool has_scene = config.has("scene");
-  const Params scene_section = config.child("scene");
-  const Params robot_section = config.child("robot");
   const Params policy_section = config.child("policy");
   const Params task_section = config.child("task");
   const Params masking_section = config.child("masking");
   const Params outputs_section = config.child("outputs");
   const LoopSettings settings = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
                                                           config.child("safety"), config.child("loop"));
-  config.child("record");
-  config.child("replay");
+  for (const char* other : {"record", "replay", "eval"}) config.child(other);
+  config.child("scene"), config.child("robot"), config.list("cameras");  // the Rig's sections (it checks them)
   config.reject_unknown();
 
   const std::string task_name = task_section.string("name", "");
@@ -106,58 +71,35 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   const bool write_actions = outputs_section.flag("actions", true);
   const bool write_histogram = outputs_section.flag("histogram", true);
 
-  // --- the model, the robot (not connected yet), the pipeline, the outputs ------------
+  // --- the model, the rig (robot not connected yet), the pipeline, the outputs --------
   Policy policy(policy_section, options.config_dir);
   const PolicyInfo& info = policy.info();
-
-  RealtimeClock wall_clock;
-  SimulatedClock simulated_clock(0);
-  Clock& clock = settings.simulated ? static_cast<Clock&>(simulated_clock) : wall_clock;
-
-  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{&clock, options.config_dir, settings.command_period});
-  robot_section.reject_unknown();
-  if (robot->dof() != static_cast<std::size_t>(info.state_dim) || robot->dof() != static_cast<std::size_t>(info.action_dim)) {
-    robot_section.fail("limbs", "the limbs have " + std::to_string(robot->dof()) + " DOF in all, the model's state_dim is " +
-                                    std::to_string(info.state_dim) + " and action_dim " + std::to_string(info.action_dim));
-  }
-
-  const std::vector<const Params*> ordered_specs = cameras_in_model_order(config, camera_specs, info.camera_names);
+  const auto fits = [&info](const Params& robot_section, const Robot& robot) {
+    check_policy_fits_robot(robot_section, info, robot);
+  };
+  Rig rig(config, settings, options.config_dir, info.camera_names, 0, fits);
   ImagePipeline pipeline(masking_section, keep, info.camera_names, info.image_height, info.image_width,
                          options.config_dir);
+  PolicyStage policy_stage(pipeline, policy, rig.stopwatch());
 
   std::filesystem::create_directories(options.output_dir);
   Annotator annotator(outputs_section, options.output_dir, info.camera_names, info.chunk_size, info.action_dim);
   outputs_section.reject_unknown();
 
-  // --- devices ---------------------------------------------------------------------------
-  StateMailbox robot_state(robot->dof());
-  CameraContext camera_context;
-  camera_context.clock = &clock;
-  camera_context.read_robot_state = [&robot_state](std::span<double> q) { robot_state.read(q); };
-  camera_context.state_dim = robot->dof();
-  camera_context.scene = has_scene ? std::make_shared<SyntheticScene>(scene_section) : nullptr;
-  camera_context.config_dir = options.config_dir;
-  std::vector<std::unique_ptr<Camera>> cameras;
-  LoopDevices devices;
-  for (const Params* spec : ordered_specs) {
-    cameras.push_back(open_camera(*spec, camera_context));
-    devices.cameras.push_back(cameras.back().get());
-  }
-
   std::optional<ActionLog> actions;
-  if (write_actions) actions.emplace((std::filesystem::path(options.output_dir) / "actions.npy").string(), robot->dof());
+  if (write_actions) actions.emplace((std::filesystem::path(options.output_dir) / "actions.npy").string(), rig.robot().dof());
   AnnotationWorker worker(annotator, settings.simulated);
-  devices.pipeline = &pipeline;
-  devices.policy = &policy;
-  devices.robot = robot.get();
+  LoopDevices devices;
+  devices.cameras = rig.cameras();
+  devices.actor = &policy_stage;
+  devices.robot = &rig.robot();
   devices.annotation = &worker;
   devices.actions = actions ? &*actions : nullptr;
 
-  const Nanos duration = static_cast<Nanos>(options.duration_s * 1e9);
   const std::size_t capacity =
       options.duration_s > 0 ? static_cast<std::size_t>(std::min(options.duration_s * settings.command_hz + 64.0, 1e6))
                              : std::size_t{1} << 16;
-  ControlLoop loop(settings, std::move(devices), clock, wall_clock, robot_state, capacity);
+  ControlLoop loop(settings, std::move(devices), rig.clock(), rig.stopwatch(), rig.robot_state(), capacity);
 
   const std::string task_label = task_name.empty() ? "" : " (" + task_name + ")";
   if (!options.quiet) {
@@ -169,8 +111,8 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
     std::fflush(stdout);
   }
   RunLimits limits;
-  limits.duration = duration;
-  limits.should_stop = [] { return stop_requested(); };
+  limits.duration = static_cast<Nanos>(options.duration_s * 1e9);
+  limits.should_stop = [&loop] { return stop_requested() || loop.input_ended(); };
   if (!options.quiet) {
     limits.progress = [&loop](Nanos elapsed) {
       std::printf("  %5.1f s  commands %llu\n", to_seconds(elapsed), static_cast<unsigned long long>(loop.commands_sent()));
@@ -178,11 +120,7 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
     };
   }
   try {
-    if (settings.simulated) {
-      run_simulated(loop, simulated_clock, limits);
-    } else {
-      run_realtime(loop, wall_clock, limits);
-    }
+    rig.drive(loop.run(), limits);
   } catch (...) {
     loop.finish();  // hold and close before the error reaches main
     throw;

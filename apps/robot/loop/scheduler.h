@@ -1,34 +1,51 @@
-// Who calls the control loop's stages, and when.
+// Who calls the stages of a run, and when. A run is a set of periodic stages (the control
+// loop's capture, action and command stages, plus whatever a mode adds: the eval's success
+// judge) and a start step; the schedulers run any such set.
 //
-// Realtime (loop.clock: realtime): three periodic threads on the wall clock with absolute
-// deadlines, capture at camera_hz, policy at policy_hz, command at command_hz, handing data
-// on through the loop's SPSC queues. The actions then depend on how long each stage took:
-// the same input gives the same actions only up to timing.
+// Realtime (loop.clock: realtime): one periodic thread per stage on the wall clock with
+// absolute deadlines, handing data on through the loop's SPSC queues. The actions then
+// depend on how long each stage took: the same input gives the same actions only up to
+// timing.
 //
-// Simulated (loop.clock: simulated): one thread walks the same three schedules in deadline
-// order on a SimulatedClock (at equal deadlines: capture, then policy, then command), sets
+// Simulated (loop.clock: simulated): one thread walks the stages' schedules in deadline
+// order on a SimulatedClock (at equal deadlines: in the order the stages are listed), sets
 // the clock to each deadline and calls the stage; nothing sleeps and computing takes no
 // simulated time. Every decision (staleness, the policy step, the limiter, the simulated
-// limbs' motion) reads that clock, so the same config + the same recorded input + the
-// simulated robot give the same commands, bit for bit, at whatever speed the host runs.
+// limbs' motion) reads that clock, so the same config + the same input + the simulated robot
+// give the same commands, bit for bit, at whatever speed the host runs.
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include "core/clock.h"
-#include "loop/control_loop.h"
+#include "loop/metrics.h"
 
 namespace omni::robot {
 
-struct RunLimits {
-  Nanos duration = 0;                 // loop time to run; 0: until stopped or the input ends
-  std::function<bool()> should_stop;  // polled between ticks (SIGINT/SIGTERM)
-  std::function<void(Nanos elapsed)> progress;  // about once per second of loop time (may be empty)
+struct ScheduledStage {
+  Nanos start = 0;   // first deadline (absolute, on the run's clock)
+  Nanos period = 0;
+  PeriodicStats* stats = nullptr;  // ticks, jitter, misses (realtime)
+  std::function<void(Nanos deadline)> tick;
 };
 
-// Both call loop.start() and stop at the limit; neither calls loop.finish() (the caller
-// holds and closes, also after an exception, which they rethrow).
-void run_simulated(ControlLoop& loop, SimulatedClock& clock, const RunLimits& limits);
-void run_realtime(ControlLoop& loop, Clock& clock, const RunLimits& limits);
+struct Run {
+  // Connects what the stages drive and returns their schedule, given the run's origin t0.
+  std::function<std::vector<ScheduledStage>(Nanos t0)> start;
+  int realtime_priority = 0;  // SCHED_FIFO for the stage threads (0: normal scheduling)
+  bool lock_memory = false;
+};
+
+struct RunLimits {
+  Nanos duration = 0;                 // run time; 0: until stopped
+  std::function<bool()> should_stop;  // polled between ticks (SIGINT/SIGTERM, end of input, a trial's end)
+  std::function<void(Nanos elapsed)> progress;  // about once per second of run time (may be empty)
+};
+
+// Both stop at the limit; neither holds or closes anything (the caller does, also after an
+// exception, which they rethrow).
+void run_simulated(const Run& run, SimulatedClock& clock, const RunLimits& limits);
+void run_realtime(const Run& run, Clock& clock, const RunLimits& limits);
 
 }  // namespace omni::robot

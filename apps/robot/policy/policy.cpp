@@ -159,6 +159,7 @@ const PolicyInfo& Policy::info() const { return impl_->info; }
 std::span<std::uint8_t> Policy::images() { return impl_->images; }
 std::span<float> Policy::state() { return impl_->state; }
 void Policy::run() { impl_->session.run(); }
+void Policy::reset() { impl_->session.reset_dabn(); }
 std::span<const float> Policy::actions() const { return impl_->actions; }
 std::span<const float> Policy::spatial_attention() const { return impl_->attention; }
 

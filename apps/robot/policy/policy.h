@@ -40,6 +40,8 @@ class Policy {
   std::span<std::uint8_t> images();  // [N, 3, H, W] uint8 RGB, the session's input
   std::span<float> state();          // [state_dim], raw units (the graph normalizes)
   void run();                        // no heap allocation after the first run
+  // A new episode or trial: DABN statistics back to the trained ones (adapt mode moves them).
+  void reset();
   std::span<const float> actions() const;            // [chunk_size, action_dim], raw units
   std::span<const float> spatial_attention() const;  // [N, h, w] in [0, 1], or empty
 

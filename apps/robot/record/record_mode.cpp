@@ -2,29 +2,27 @@
 //
 //   record:
 //     episodes: 1             # how many episodes (files episode_0.hdf5 ... in the output dir)
-//     episode_s: 8            # seconds of each episode (the scripted demonstration takes 6.5)
-//     reset_s: 2              # unrecorded seconds before each episode: the scripted teleoperator
-//                             #   drives the robot home, a human operator resets the scene
+//     episode_s: 8            # seconds of each episode (the scripted expert picks in about 4)
+//     reset_s: 2              # passive: unrecorded seconds before each episode for the operator
+//                             #   to reset the scene (scripted: every episode starts from the
+//                             #   config's initial state in its own world, scene.seed + i)
 //     motion_threshold: 0.1   # keep a frame when the motion energy exceeds this (the paper's 0.1)
 //     motion_units: degrees   # degrees (arm in deg, hand in % of travel) | app (rad, 0..1): see
 //                             #   record/motion_filter.h for the rule and why degrees
 //     teleop: auto            # scripted | passive | auto (scripted with the synthetic scene and
-//                             #   only simulated limbs, else passive)
+//                             #   only simulated limbs (LimbKind), else passive)
 //     flush_every: 30         # kept frames between flushes (a crash loses at most these)
 //     store: raw              # raw (the cameras' frames, ACT's layout) | masked (the masking
 //                             #   section applied, background black: what the policy sees, so
 //                             #   a policy trained on the files matches run and replay)
 //
-// One periodic loop at rates.camera_hz on absolute deadlines (the simulated clock when
-// loop.clock is simulated: the same config records the same files bit for bit). Each tick:
-// read the robot (q), let the teleoperator act, grab one frame per camera (showing q), and
-// keep the tick when the motion filter says so:
-//   scripted  SyntheticScene::demonstration_target drives the simulated robot; the row is
-//             (frames, qpos = q, action = the target commanded at this tick).
-//   passive   a human moves the robot (by hand or a leader arm); nothing is commanded and the
-//             action of a kept row is the state of the NEXT kept row (what the robot went
-//             to), the last row's action its own state.
-// HDF5 allocates inside its calls; everything of ours is allocated before the first tick.
+// scripted: the control loop's stages (loop/control_loop.h) with the closed-loop expert
+// (teleop/scripted_expert.h) as the action stage: the robot is driven through the same
+// ensembling, limits and safety as by the policy; the recorder (record/episode_recorder.h)
+// stores each tick's frames, measured state and the expert's target.
+// passive: one stage at rates.camera_hz reads the robot and the cameras; nothing is commanded.
+// On the simulated clock (loop.clock: simulated) the same config records the same files, bit
+// for bit. HDF5 allocates inside its calls; everything of ours is allocated before the first tick.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -34,14 +32,11 @@
 #include <string>
 #include <vector>
 
-#include "camera/camera.h"
-#include "camera/synthetic_scene.h"
-#include "core/clock.h"
 #include "loop/control_loop.h"
+#include "loop/rig.h"
 #include "modes.h"
-#include "record/episode_file.h"
-#include "record/motion_filter.h"
-#include "robot/robot.h"
+#include "record/episode_recorder.h"
+#include "teleop/expert_stage.h"
 #include "vision/image_pipeline.h"
 
 namespace omni::robot {
@@ -57,8 +52,6 @@ struct RecordSettings {
   MotionUnits units = MotionUnits::kDegrees;
   std::string teleop = "auto";
   int flush_every = 30;
-  // raw: the cameras' frames (ACT's layout); masked: the frames as the policy will see them
-  // (the masking section applied, background black), so training sees what inference sees.
   bool store_masked = false;
 
   static RecordSettings from_config(const Params& record) {
@@ -86,32 +79,20 @@ struct RecordSettings {
   }
 };
 
-bool is_hand_driver(const std::string& driver) {
-  return driver == "sim_hand" || driver == "inspire" || driver == "linkerhand";
-}
-
-// Per DOF of the robot: is it a hand DOF (its limb's driver is a hand, or the limb's name says
-// "hand")? Also whether every limb is simulated.
-std::vector<bool> hand_dofs(const Params& robot_section, Robot& robot, bool& all_simulated) {
-  const std::vector<Params> specs = robot_section.list("limbs");
-  std::vector<bool> is_hand;
-  all_simulated = true;
-  for (std::size_t i = 0; i < robot.num_limbs() && i < specs.size(); ++i) {
-    const std::string driver = specs[i].string("driver");
-    const bool hand = is_hand_driver(driver) || std::string(robot.limb(i).name()).find("hand") != std::string::npos;
-    all_simulated = all_simulated && driver.rfind("sim_", 0) == 0;
-    is_hand.insert(is_hand.end(), robot.limb(i).dof(), hand);
+// The scripted expert as the action stage, each tick also stored by the recorder.
+class RecordingStage final : public ActionStage {
+ public:
+  RecordingStage(ExpertStage& expert, EpisodeRecorder& recorder) : expert_(expert), recorder_(recorder) {}
+  std::size_t chunk_size() const override { return 1; }
+  void reset() override {}
+  void act(const Observation& observation, std::span<float> chunk, ActTiming& timing) override {
+    expert_.act(observation, chunk, timing);
+    recorder_.add(observation.frames, observation.state, expert_.last_target());
   }
-  return is_hand;
-}
 
-// Holds and closes the robot however the recording ends.
-struct RobotStop {
-  Robot& robot;
-  ~RobotStop() {
-    robot.hold();
-    robot.close();
-  }
+ private:
+  ExpertStage& expert_;
+  EpisodeRecorder& recorder_;
 };
 
 std::string episode_path(const std::string& dir, int index) {
@@ -122,210 +103,141 @@ std::string episode_path(const std::string& dir, int index) {
 
 int run_record(const Params& config, const AppOptions& options) {
   // Every section first: a config error never leaves a device started.
-  const RecordSettings settings = RecordSettings::from_config(config.child("record"));
-  const LoopSettings loop = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
-                                                      config.child("safety"), config.child("loop"));
+  const Params record_section = config.child("record");
+  const RecordSettings settings = RecordSettings::from_config(record_section);
+  const LoopSettings loop_settings = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
+                                                               config.child("safety"), config.child("loop"));
   const Params task_section = config.child("task");
   const std::string task = task_section.string("name", "");
   const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
-  const std::vector<Params> camera_specs = config.list("cameras");
-  if (camera_specs.empty()) config.fail("cameras", "missing (record needs at least one camera)");
   const std::string output_dir = options.output_dir.empty() ? std::string(".") : options.output_dir;
-
-  std::unique_ptr<Clock> clock;
-  if (loop.simulated) {
-    clock = std::make_unique<SimulatedClock>();
-  } else {
-    clock = std::make_unique<RealtimeClock>();
-  }
-  std::shared_ptr<SyntheticScene> scene;
-  if (config.has("scene")) scene = std::make_shared<SyntheticScene>(config.child("scene"));
-
-  const Params robot_section = config.child("robot");
-  std::unique_ptr<Robot> robot = make_robot(robot_section, LimbContext{clock.get(), options.config_dir, loop.camera_period});
-  const std::size_t dof = robot->dof();
-  bool all_simulated = false;
-  const std::vector<bool> is_hand = hand_dofs(robot_section, *robot, all_simulated);
+  std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, std::vector<std::string>{}, 0);
+  const std::vector<std::string> views = rig->camera_names();
+  const std::size_t dof = rig->robot().dof();
+  const bool simulated = rig->robot().simulated();
+  const std::vector<bool> is_hand = rig->robot().hand_dofs();
 
   Teleop teleop = Teleop::kPassive;
-  if (settings.teleop == "scripted" || (settings.teleop == "auto" && scene && all_simulated)) {
-    if (!scene) config.child("record").fail("teleop", "scripted needs the synthetic scene (a scene section)");
+  if (settings.teleop == "scripted" || (settings.teleop == "auto" && rig->scene() && simulated)) {
+    if (!rig->scene()) record_section.fail("teleop", "scripted needs the synthetic scene (a scene section)");
     if (dof < SyntheticScene::kStateDim) {
-      config.child("record").fail("teleop", "scripted needs a robot of at least " +
-                                                std::to_string(SyntheticScene::kStateDim) + " DOF (arm 7 + hand 6)");
+      record_section.fail("teleop", "scripted needs a robot of at least " + std::to_string(SyntheticScene::kStateDim) +
+                                        " DOF (arm 7 + hand 6)");
     }
     teleop = Teleop::kScripted;
   }
-
-  // The state the synthetic views draw: the q of the current tick.
-  std::vector<double> state(dof, 0.0);
-  CameraContext camera_context;
-  camera_context.clock = clock.get();
-  camera_context.read_robot_state = [&state](std::span<double> out) {
-    std::copy_n(state.begin(), std::min(out.size(), state.size()), out.begin());
-  };
-  camera_context.state_dim = dof;
-  camera_context.scene = scene;
-  camera_context.config_dir = options.config_dir;
-  std::vector<std::unique_ptr<Camera>> cameras;
-  std::vector<std::string> view_names;
-  for (const Params& spec : camera_specs) {
-    cameras.push_back(open_camera(spec, camera_context));
-    view_names.emplace_back(cameras.back()->name());
+  // store: masked runs the policy's mask pipeline; only its masks are used.
+  std::optional<ImagePipeline> masking;
+  if (settings.store_masked) {
+    masking.emplace(config.child("masking"), keep, views, 1, 1, options.config_dir);
+  } else {
+    config.child("masking");  // used by run and eval
   }
-  // store: masked runs the policy's mask pipeline; only its masks are used (the packed
-  // 1x1 image it also makes is not).
-  std::optional<ImagePipeline> pipeline;
-  std::vector<std::uint8_t> packed_scratch(3 * cameras.size());
-  if (settings.store_masked) pipeline.emplace(config.child("masking"), keep, view_names, 1, 1, options.config_dir);
+  for (const char* other : {"policy", "replay", "eval", "outputs"}) config.child(other);
+  config.reject_unknown();
 
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
   check(!ec, output_dir + ": cannot create the output folder (" + ec.message() + ")");
 
-  // Everything the loop touches, allocated once.
-  std::vector<Frame> frames(cameras.size());
-  std::vector<cv::Mat> frame_images(cameras.size()), pending_images(cameras.size()), masked_images(cameras.size());
-  std::vector<double> q(dof, 0.0), target(dof, 0.0), pending_q(dof, 0.0);
-  const JointLimits& limits = robot->limits();
-  MotionEnergyFilter filter(motion_energy_scale(is_hand, settings.units), settings.motion_threshold);
-
-  robot->connect();
-  RobotStop stop_robot{*robot};
-  const Nanos period = loop.camera_period;
-  // Whole ticks, counted (not time compared: 30 Hz periods are rounded nanoseconds).
-  const std::int64_t episode_ticks = std::max<std::int64_t>(1, std::llround(settings.episode_s * loop.camera_hz));
-  const std::int64_t reset_ticks = std::llround(settings.reset_s * loop.camera_hz);
-  const Nanos start = clock->now();
-  Nanos deadline = start;
-  std::uint64_t missed_deadlines = 0;
-  bool input_ended = false, stopped = false;
-  const auto out_of_time = [&](Nanos now) {
-    return options.duration_s > 0 && to_seconds(now - start) >= options.duration_s;
-  };
-
-  // One tick: wait for the deadline, read q, let the teleoperator act, grab every view.
-  // The demonstration's time is this tick's time since `phase_start`; false: the input ended.
-  const auto tick = [&](Nanos phase_start, bool resetting) -> bool {
-    deadline += period;
-    clock->sleep_until(deadline);
-    const Nanos now = clock->now();
-    while (now - deadline >= period) {  // late by a whole period: skip, do not catch up
-      deadline += period;
-      ++missed_deadlines;
-    }
-    const double t = to_seconds(now - phase_start);
-    robot->read(q);
-    std::copy(q.begin(), q.end(), state.begin());
-    if (teleop == Teleop::kScripted) {
-      if (resetting) {
-        std::copy(scene->home().begin(), scene->home().end(), target.begin());
-        std::copy(q.begin() + SyntheticScene::kStateDim, q.end(), target.begin() + SyntheticScene::kStateDim);
-      } else {
-        scene->demonstration_target(q, t, target);
-      }
-      for (std::size_t d = 0; d < dof; ++d) target[d] = std::clamp(target[d], limits.lower[d], limits.upper[d]);
-      robot->command(target);
-    }
-    for (std::size_t c = 0; c < cameras.size(); ++c) {
-      if (!cameras[c]->grab(now, frames[c])) return false;
-      frame_images[c] = frames[c].bgr;  // a header: shares the camera's buffer
-    }
-    if (pipeline) {
-      pipeline->process(frames, packed_scratch);
-      for (std::size_t c = 0; c < cameras.size(); ++c) {
-        masked_images[c].create(frames[c].bgr.size(), CV_8UC3);
-        masked_images[c].setTo(cv::Scalar::all(0));
-        frames[c].bgr.copyTo(masked_images[c], pipeline->mask(c));
-        frame_images[c] = masked_images[c];
-      }
-    }
-    return true;
-  };
-
   int written = 0;
-  for (int e = 0; e < settings.episodes && !input_ended && !stopped; ++e) {
-    // Reset phase (not recorded).
-    const Nanos reset_start = clock->now();
-    if (!options.quiet && settings.reset_s > 0) {
-      std::printf("record: episode %d/%d: %s for %.1f s\n", e + 1, settings.episodes,
-                  teleop == Teleop::kScripted ? "moving home" : "reset the scene", settings.reset_s);
-      std::fflush(stdout);
-    }
-    for (std::int64_t k = 0; k < reset_ticks; ++k) {
-      if (stop_requested() || out_of_time(clock->now())) {
-        stopped = true;
-        break;
-      }
-      if (!tick(reset_start, true)) {
-        input_ended = true;
-        break;
-      }
-    }
-    if (input_ended || stopped) break;
-
-    const std::string path = episode_path(output_dir, e);
-    std::unique_ptr<EpisodeWriter> writer;
-    filter.reset();
-    if (pipeline) pipeline->reset();  // a new scene: segment the first frame again
-    bool has_pending = false;
-    std::uint64_t ticks = 0, kept = 0;
-    int next_progress = 1;
-    const Nanos episode_start = clock->now();
-    for (std::int64_t k = 0; k < episode_ticks; ++k) {
-      const double t = to_seconds(clock->now() - episode_start);
-      if (stop_requested() || out_of_time(clock->now())) {
-        stopped = true;
-        break;
-      }
-      if (!tick(episode_start, false)) {
-        input_ended = true;
-        break;
-      }
-      ++ticks;
-      if (filter.keep(q)) {
-        if (!writer) {
-          std::vector<EpisodeCamera> layout;
-          for (std::size_t c = 0; c < cameras.size(); ++c) {
-            layout.push_back({std::string(cameras[c]->name()), frames[c].bgr.rows, frames[c].bgr.cols});
-          }
-          writer = std::make_unique<EpisodeWriter>(path, std::move(layout), dof, all_simulated, task);
-        }
-        if (teleop == Teleop::kScripted) {
-          writer->append(frame_images, q, target);
-        } else {
-          if (has_pending) writer->append(pending_images, pending_q, q);
-          for (std::size_t c = 0; c < cameras.size(); ++c) frame_images[c].copyTo(pending_images[c]);
-          std::copy(q.begin(), q.end(), pending_q.begin());
-          has_pending = true;
-        }
-        ++kept;
-        if (kept % static_cast<std::uint64_t>(settings.flush_every) == 0) writer->flush();
-      }
-      if (!options.quiet && t >= next_progress) {
-        std::printf("record: episode %d/%d  t=%.1f/%.1f s  kept %llu/%llu frames\n", e + 1, settings.episodes, t,
-                    settings.episode_s, static_cast<unsigned long long>(kept), static_cast<unsigned long long>(ticks));
+  bool stopped = false, input_ended = false;
+  double elapsed_s = 0;  // run time over all episodes, for --duration
+  for (int e = 0; e < settings.episodes && !stopped && !input_ended; ++e) {
+    if (e > 0) rig.emplace(config, loop_settings, options.config_dir, std::vector<std::string>{}, e);
+    if (teleop == Teleop::kPassive && settings.reset_s > 0) {
+      if (!options.quiet) {
+        std::printf("record: episode %d/%d: reset the scene (%.1f s)\n", e + 1, settings.episodes, settings.reset_s);
         std::fflush(stdout);
-        ++next_progress;
       }
+      Clock& clock = rig->clock();
+      clock.sleep_until(clock.now() + static_cast<Nanos>(settings.reset_s * 1e9));
     }
-    if (writer) {
-      if (has_pending) writer->append(pending_images, pending_q, pending_q);  // the last row holds
-      const std::size_t length = writer->length();
-      writer->close();
+    EpisodeRecorder recorder(episode_path(output_dir, e), views, dof, simulated, task,
+                             MotionEnergyFilter(motion_energy_scale(is_hand, settings.units), settings.motion_threshold),
+                             settings.flush_every, masking ? &*masking : nullptr);
+    RunLimits limits;
+    double episode_s = settings.episode_s;
+    if (options.duration_s > 0) episode_s = std::min(episode_s, options.duration_s - elapsed_s);
+    limits.duration = static_cast<Nanos>(episode_s * 1e9);
+    const auto progress = [&, next = 1](Nanos t) mutable {
+      if (options.quiet || to_seconds(t) < next) return;
+      std::printf("record: episode %d/%d  t=%.1f/%.1f s  kept %llu/%llu frames\n", e + 1, settings.episodes,
+                  to_seconds(t), settings.episode_s, static_cast<unsigned long long>(recorder.kept()),
+                  static_cast<unsigned long long>(recorder.ticks()));
+      std::fflush(stdout);
+      ++next;
+    };
+    limits.progress = progress;
+
+    if (teleop == Teleop::kScripted) {
+      ExpertStage expert(*rig->scene(), dof, rig->stopwatch());
+      RecordingStage recording(expert, recorder);
+      LoopDevices devices;
+      devices.cameras = rig->cameras();
+      devices.actor = &recording;
+      devices.robot = &rig->robot();
+      ControlLoop loop(loop_settings, std::move(devices), rig->clock(), rig->stopwatch(), rig->robot_state(),
+                       static_cast<std::size_t>(episode_s * loop_settings.command_hz + 64));
+      limits.should_stop = [&loop] { return stop_requested() || loop.input_ended(); };
+      try {
+        rig->drive(loop.run(), limits);
+      } catch (...) {
+        loop.finish();
+        throw;
+      }
+      loop.finish();
+      input_ended = loop.input_ended();
+    } else {
+      // Nothing is commanded: one stage reads the robot, grabs every view and records.
+      Robot& robot = rig->robot();
+      std::vector<Frame> frames(views.size());
+      std::vector<double> q(dof, 0.0);
+      PeriodicStats stats("record", loop_settings.camera_period, 16);
+      Run run;
+      run.realtime_priority = loop_settings.realtime_priority;
+      run.lock_memory = loop_settings.lock_memory;
+      run.start = [&](Nanos t0) {
+        robot.connect();
+        return std::vector<ScheduledStage>{{t0, loop_settings.camera_period, &stats, [&](Nanos) {
+                                              robot.read(q);
+                                              rig->robot_state().write(q);
+                                              const Nanos now = rig->clock().now();
+                                              for (std::size_t c = 0; c < frames.size(); ++c) {
+                                                if (!rig->cameras()[c]->grab(now, frames[c])) {
+                                                  input_ended = true;
+                                                  return;
+                                                }
+                                              }
+                                              recorder.add(frames, q, {});
+                                            }}};
+      };
+      limits.should_stop = [&] { return stop_requested() || input_ended; };
+      try {
+        rig->drive(run, limits);
+      } catch (...) {
+        robot.close();
+        throw;
+      }
+      robot.close();
+    }
+    elapsed_s += episode_s;
+    stopped = stop_requested() || (options.duration_s > 0 && elapsed_s >= options.duration_s);
+    const std::size_t rows = recorder.close();
+    if (rows > 0) {
       ++written;
       if (!options.quiet) {
-        std::printf("record: wrote %s (%zu rows; %llu of %llu frames kept, %llu still frames dropped)\n", path.c_str(),
-                    length, static_cast<unsigned long long>(kept), static_cast<unsigned long long>(ticks),
-                    static_cast<unsigned long long>(ticks - kept));
+        std::printf("record: wrote %s (%zu rows; %llu of %llu frames kept, %llu still frames dropped)\n",
+                    recorder.path().c_str(), rows, static_cast<unsigned long long>(recorder.kept()),
+                    static_cast<unsigned long long>(recorder.ticks()),
+                    static_cast<unsigned long long>(recorder.ticks() - recorder.kept()));
         std::fflush(stdout);
       }
     }
   }
   if (!options.quiet) {
-    std::printf("record: %d episode%s in %s%s%s; %llu missed deadlines\n", written, written == 1 ? "" : "s",
-                output_dir.c_str(), stopped ? " (stopped)" : "", input_ended ? " (input ended)" : "",
-                static_cast<unsigned long long>(missed_deadlines));
+    std::printf("record: %d episode%s in %s%s%s\n", written, written == 1 ? "" : "s", output_dir.c_str(),
+                stopped && written < settings.episodes ? " (stopped)" : "", input_ended ? " (input ended)" : "");
   }
   return 0;
 }

@@ -28,11 +28,20 @@ class LinkError : public omni::Error {
   using omni::Error::Error;
 };
 
+// What a limb is: the app picks per-DOF rules by it (the recorder's motion units, the
+// scripted teleoperator), never by driver names.
+enum class LimbPart { kArm, kHand };
+struct LimbKind {
+  LimbPart part = LimbPart::kArm;
+  bool simulated = false;  // a model on the loop clock, not a device
+};
+
 class Limb {
  public:
   virtual ~Limb() = default;
   virtual std::string_view name() const = 0;  // "right_arm"
   virtual std::size_t dof() const = 0;
+  virtual LimbKind kind() const = 0;
   // Opens the link (or reopens it after a LinkError). Throws LinkError.
   virtual void connect() = 0;
   // The latest measured positions, `dof()` values in app units. Throws LinkError.

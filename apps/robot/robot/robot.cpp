@@ -39,6 +39,19 @@ Robot::Robot(std::vector<std::unique_ptr<Limb>> limbs, JointLimits limits)
         "robot: limits do not cover every DOF");
 }
 
+std::vector<bool> Robot::hand_dofs() const {
+  std::vector<bool> hand;
+  for (const auto& limb : limbs_) hand.insert(hand.end(), limb->dof(), limb->kind().part == LimbPart::kHand);
+  return hand;
+}
+
+bool Robot::simulated() const {
+  for (const auto& limb : limbs_) {
+    if (!limb->kind().simulated) return false;
+  }
+  return true;
+}
+
 void Robot::connect() {
   for (auto& limb : limbs_) limb->connect();
 }

@@ -32,6 +32,9 @@ class Robot {
   const JointLimits& limits() const { return limits_; }
   std::size_t num_limbs() const { return limbs_.size(); }
   Limb& limb(std::size_t i) { return *limbs_[i]; }
+  // Per DOF: does it belong to a hand (LimbKind)? And: is every limb simulated?
+  std::vector<bool> hand_dofs() const;
+  bool simulated() const;
 
   // Each over all limbs, in order; q has dof() values. LinkError from any limb propagates
   // (read/command stop at the failing limb).

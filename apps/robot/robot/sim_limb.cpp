@@ -30,8 +30,9 @@ constexpr double kNever = std::numeric_limits<double>::infinity();
 
 class SimLimb final : public Limb {
  public:
-  SimLimb(const Params& params, const LimbContext& context, std::size_t default_dof)
-      : name_(params.string("name")), clock_(context.clock) {
+  SimLimb(const Params& params, const LimbContext& context, LimbPart part)
+      : name_(params.string("name")), part_(part), clock_(context.clock) {
+    const std::size_t default_dof = part == LimbPart::kArm ? 7 : 6;
     check(clock_ != nullptr, "sim limb '" + name_ + "': no clock");
     const std::int64_t dof = params.integer("dof", static_cast<std::int64_t>(default_dof));
     if (dof < 1 || dof > 64) params.fail("dof", "must be from 1 to 64");
@@ -58,6 +59,7 @@ class SimLimb final : public Limb {
 
   std::string_view name() const override { return name_; }
   std::size_t dof() const override { return dof_; }
+  LimbKind kind() const override { return {part_, true}; }
 
   void connect() override {
     const double t = elapsed();
@@ -127,6 +129,7 @@ class SimLimb final : public Limb {
   }
 
   std::string name_;
+  LimbPart part_;
   const Clock* clock_;
   std::size_t dof_ = 0;
   std::vector<double> position_, target_;
@@ -138,10 +141,10 @@ class SimLimb final : public Limb {
 };
 
 const LimbRegistry::Registration sim_arm{"sim_arm", [](const Params& params, const LimbContext& context) {
-                                           return std::unique_ptr<Limb>(new SimLimb(params, context, 7));
+                                           return std::unique_ptr<Limb>(new SimLimb(params, context, LimbPart::kArm));
                                          }};
 const LimbRegistry::Registration sim_hand{"sim_hand", [](const Params& params, const LimbContext& context) {
-                                            return std::unique_ptr<Limb>(new SimLimb(params, context, 6));
+                                            return std::unique_ptr<Limb>(new SimLimb(params, context, LimbPart::kHand));
                                           }};
 
 }  // namespace

@@ -1,0 +1,254 @@
+// `omni-robot eval`: closed-loop trials of the policy on the simulated robot in the synthetic
+// scene, judged from the simulated world (eval/success_judge.h). Each trial builds its own
+// rig (loop/rig.h: world seed S + i, the robot at the config's initial state) and runs the
+// very stages `run` drives a robot with (capture, policy: mask + inference, command:
+// ensembling, limits, safety), plus a judge stage at the camera rate, on the simulated clock:
+// the same config, model and seeds give the same result. A trial ends at success or at its
+// time limit.
+//
+//   eval:
+//     trials: 20            # --trials
+//     seed: 1000            # --seed: trial i's world is drawn from seed S + i (record's
+//                           #   training worlds are scene.seed + episode: keep them apart)
+//     time_limit_s: 10      # per trial
+//     lift_m: 0.05          # success: the object held this far above its rest height ...
+//     hold_s: 1.0           # ... for this long
+//     video_trials: 2       # annotated.avi shows the first trials (0: no video)
+//
+// Writes eval.json, annotated.avi and trials.png (every trial's end frame, head view, in a
+// grid) into the output dir and prints the success table.
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "core/durable_file.h"
+#include "eval/success_judge.h"
+#include "eval/wilson_interval.h"
+#include "loop/annotation_worker.h"
+#include "loop/control_loop.h"
+#include "loop/rig.h"
+#include "modes.h"
+#include "policy/policy.h"
+#include "policy/policy_stage.h"
+#include "viz/annotator.h"
+
+namespace omni::robot {
+
+namespace {
+
+struct EvalSettings {
+  int trials = 20;
+  std::int64_t seed = 1000;
+  double time_limit_s = 10, lift_m = 0.05, hold_s = 1.0;
+  int video_trials = 2;
+
+  static EvalSettings from_config(const Params& eval) {
+    EvalSettings s;
+    const std::int64_t trials = eval.integer("trials", 20);
+    if (trials < 1 || trials > 100000) eval.fail("trials", "must be from 1 to 100000");
+    s.trials = static_cast<int>(trials);
+    s.seed = eval.integer("seed", 1000);
+    if (s.seed < 0 || s.seed > 2'000'000'000) eval.fail("seed", "must be from 0 to 2000000000");
+    s.time_limit_s = eval.number("time_limit_s", 10);
+    if (!(s.time_limit_s > 0 && s.time_limit_s <= 3600)) eval.fail("time_limit_s", "must be in (0, 3600] seconds");
+    s.lift_m = eval.number("lift_m", 0.05);
+    if (!(s.lift_m >= 0 && s.lift_m < 1)) eval.fail("lift_m", "must be in [0, 1) metres");
+    s.hold_s = eval.number("hold_s", 1.0);
+    if (!(s.hold_s >= 0 && s.hold_s <= 60)) eval.fail("hold_s", "must be in [0, 60] seconds");
+    const std::int64_t video = eval.integer("video_trials", 2);
+    if (video < 0) eval.fail("video_trials", "must be 0 (none) or a number of trials");
+    s.video_trials = static_cast<int>(std::min<std::int64_t>(video, trials));
+    eval.reject_unknown();
+    return s;
+  }
+};
+
+struct TrialResult {
+  std::int64_t seed = 0;
+  TrialOutcome outcome;
+  double time_s = 0;
+};
+
+// The end frame of a trial, labelled, for the strip.
+cv::Mat end_frame(SyntheticScene& scene, cv::Size size, const TrialResult& r) {
+  cv::Mat frame;
+  scene.render(Viewpoint::kHead, size, frame);
+  const std::string label = "seed " + std::to_string(r.seed) + ": " +
+                            (r.outcome.success ? "success" : r.outcome.pick ? "pick" : r.outcome.target ? "target" : "miss");
+  const cv::Scalar colour = r.outcome.success ? cv::Scalar(60, 200, 60) : cv::Scalar(40, 40, 230);
+  cv::rectangle(frame, cv::Rect(0, 0, size.width, 14), cv::Scalar::all(0), cv::FILLED);
+  cv::putText(frame, label, {3, 11}, cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
+  return frame;
+}
+
+cv::Mat grid(const std::vector<cv::Mat>& tiles, int columns) {
+  if (tiles.empty()) return {};
+  const cv::Size tile = tiles.front().size();
+  const int rows = (static_cast<int>(tiles.size()) + columns - 1) / columns;
+  cv::Mat out(rows * tile.height, std::min<int>(columns, static_cast<int>(tiles.size())) * tile.width, CV_8UC3,
+              cv::Scalar::all(0));
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const int r = static_cast<int>(i) / columns, c = static_cast<int>(i) % columns;
+    tiles[i].copyTo(out(cv::Rect(c * tile.width, r * tile.height, tile.width, tile.height)));
+  }
+  return out;
+}
+
+void print_table(const std::vector<TrialResult>& results) {
+  const int n = static_cast<int>(results.size());
+  std::printf("\n%-8s %6s %6s %8s  %s\n", "", "trials", "count", "rate", "95% interval (Wilson)");
+  const auto row = [&](const char* name, auto&& reached) {
+    const int k = static_cast<int>(std::count_if(results.begin(), results.end(), reached));
+    const auto [lo, hi] = wilson_interval(k, n);
+    std::printf("%-8s %6d %6d %7.1f%%  [%5.1f%%, %5.1f%%]\n", name, n, k, 100.0 * k / std::max(1, n), 100 * lo, 100 * hi);
+  };
+  row("target", [](const TrialResult& r) { return r.outcome.target; });
+  row("pick", [](const TrialResult& r) { return r.outcome.pick; });
+  row("success", [](const TrialResult& r) { return r.outcome.success; });
+}
+
+}  // namespace
+
+int run_eval(const Params& config, const AppOptions& options) {
+  // --- every section, checked before anything starts --------------------------------
+  const EvalSettings settings = EvalSettings::from_config(config.child("eval"));
+  const Params task_section = config.child("task");
+  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
+  task_section.string("name", "");
+  task_section.reject_unknown();
+  const Params outputs_section = config.child("outputs");
+  outputs_section.string("dir", "");
+  outputs_section.flag("actions", true);
+  outputs_section.flag("histogram", true);
+  LoopSettings loop_settings = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
+                                                         config.child("safety"), config.child("loop"));
+  loop_settings.simulated = true;  // trials are judged on simulated time, whatever loop.clock says
+  for (const char* other : {"record", "replay"}) config.child(other);
+  if (!config.has("scene")) config.fail("scene", "missing: eval judges trials on the synthetic scene's world");
+  config.child("robot"), config.list("cameras");  // the Rig's sections (it checks them)
+  const Params masking_section = config.child("masking");
+  config.reject_unknown();
+
+  Policy policy(config.child("policy"), options.config_dir);
+  const PolicyInfo& info = policy.info();
+  const auto fits = [&info](const Params& robot_section, const Robot& robot) {
+    check_policy_fits_robot(robot_section, info, robot);
+  };
+  std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, info.camera_names, 0, fits);
+  const std::int64_t base_seed = rig->scene()->seed();
+  const std::string scene_name = rig->scene()->name();
+  ImagePipeline pipeline(masking_section, keep, info.camera_names, info.image_height, info.image_width,
+                         options.config_dir);
+  std::filesystem::create_directories(options.output_dir);
+  const std::filesystem::path out(options.output_dir);
+  Annotator annotator(outputs_section, options.output_dir, info.camera_names, info.chunk_size, info.action_dim);
+  outputs_section.reject_unknown();
+
+  if (!options.quiet) {
+    std::printf("omni-robot eval: %d trials of %s, seeds %lld..%lld, %.0f s each, policy %s\n", settings.trials,
+                scene_name.c_str(), static_cast<long long>(settings.seed),
+                static_cast<long long>(settings.seed + settings.trials - 1), settings.time_limit_s,
+                config.child("policy").string("model").c_str());
+    std::fflush(stdout);
+  }
+  std::vector<TrialResult> results;
+  std::vector<cv::Mat> end_frames;
+  int successes = 0;
+  for (int i = 0; i < settings.trials && !stop_requested(); ++i) {
+    TrialResult result;
+    result.seed = settings.seed + i;
+    rig.emplace(config, loop_settings, options.config_dir, info.camera_names, result.seed - base_seed);
+    SyntheticScene& scene = *rig->scene();
+    PolicyStage policy_stage(pipeline, policy, rig->stopwatch());
+    policy_stage.reset();
+    std::optional<AnnotationWorker> worker;
+    if (i < settings.video_trials) worker.emplace(annotator, true);
+    LoopDevices devices;
+    devices.cameras = rig->cameras();
+    devices.actor = &policy_stage;
+    devices.robot = &rig->robot();
+    devices.annotation = worker ? &*worker : nullptr;
+    ControlLoop loop(loop_settings, std::move(devices), rig->clock(), rig->stopwatch(), rig->robot_state(),
+                     static_cast<std::size_t>(settings.time_limit_s * loop_settings.command_hz + 64));
+
+    SuccessJudge judge(settings.lift_m, settings.hold_s);
+    PeriodicStats judge_stats("judge", loop_settings.camera_period, 16);
+    ScheduledStage judging{0, loop_settings.camera_period, &judge_stats, [&](Nanos deadline) {
+                             result.time_s = to_seconds(deadline - loop.capture_start());
+                             judge.observe(result.time_s, scene.hand_position(), scene.object_position(),
+                                           scene.object_held(), scene.object_rest_height());
+                           }};
+    RunLimits limits;
+    limits.duration = static_cast<Nanos>(settings.time_limit_s * 1e9);
+    limits.should_stop = [&] { return judge.done() || stop_requested() || loop.input_ended(); };
+    try {
+      rig->drive(loop.run({judging}), limits);
+    } catch (...) {
+      loop.finish();
+      throw;
+    }
+    loop.finish();
+    if (worker) worker->finish();
+    result.outcome = judge.outcome();
+    successes += result.outcome.success ? 1 : 0;
+    end_frames.push_back(end_frame(scene, scene.default_size(), result));
+    results.push_back(result);
+    if (!options.quiet) {
+      std::printf("eval: trial %d/%d seed %lld: %-7s %4.1f s (target %s, pick %s)  success so far %d/%d (%.0f%%)\n", i + 1,
+                  settings.trials, static_cast<long long>(result.seed), result.outcome.success ? "success" : "fail",
+                  result.time_s, result.outcome.target ? "yes" : "no", result.outcome.pick ? "yes" : "no", successes,
+                  i + 1, 100.0 * successes / (i + 1));
+      std::fflush(stdout);
+    }
+  }
+  const std::vector<std::string> pictures = annotator.finish();
+
+  // --- report ------------------------------------------------------------------------------
+  if (!options.quiet) print_table(results);
+  nlohmann::json json;
+  const auto count = [&](bool TrialOutcome::*field) {
+    return std::count_if(results.begin(), results.end(), [&](const TrialResult& r) { return r.outcome.*field; });
+  };
+  json["trials"] = results.size();
+  json["target"] = count(&TrialOutcome::target);
+  json["pick"] = count(&TrialOutcome::pick);
+  json["success"] = count(&TrialOutcome::success);
+  json["seeds"] = nlohmann::json::array();
+  json["per_trial"] = nlohmann::json::array();
+  for (const TrialResult& r : results) {
+    json["seeds"].push_back(r.seed);
+    json["per_trial"].push_back({{"seed", r.seed},
+                                 {"target", r.outcome.target},
+                                 {"pick", r.outcome.pick},
+                                 {"success", r.outcome.success},
+                                 {"time_s", r.time_s},
+                                 {"target_s", r.outcome.target_s},
+                                 {"pick_s", r.outcome.pick_s},
+                                 {"success_s", r.outcome.success_s}});
+  }
+  json["model"] = config.child("policy").string("model");
+  json["scene"] = scene_name;
+  json["time_limit_s"] = settings.time_limit_s;
+  json["stopped"] = static_cast<int>(results.size()) < settings.trials;
+  const std::string strip = (out / "trials.png").string();
+  if (!end_frames.empty()) {
+    check(cv::imwrite(strip, grid(end_frames, 10)), strip + ": cannot write");
+    json["end_frames"] = strip;
+  }
+  json["video"] = pictures.empty() ? "" : pictures.front();
+  const std::string json_path = (out / "eval.json").string();
+  write_file_durably(json_path, json.dump(2) + "\n");
+  if (!options.quiet) {
+    std::printf("\neval: %s\n", json_path.c_str());
+    if (!end_frames.empty()) std::printf("end frames: %s\n", strip.c_str());
+    if (!pictures.empty()) std::printf("video (first %d trials): %s\n", settings.video_trials, pictures.front().c_str());
+  }
+  return 0;
+}
+
+}  // namespace omni::robot

@@ -36,10 +36,10 @@ endif()
 if(TARGET omni_robot_core)
   file(GLOB fake_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/fakes/*.cpp)
   list(FILTER fake_sources EXCLUDE REGEX "_main\\.cpp$")
-  set(robot_test_libraries omni_robot_core)
+  # The fakes and the eval test parse JSON with nlohmann-json, a different parser from the drivers' own.
+  find_package(nlohmann_json 3 REQUIRED)
+  set(robot_test_libraries omni_robot_core nlohmann_json::nlohmann_json)
   if(fake_sources)
-    # The fakes parse JSON with nlohmann-json, a different parser from the drivers' own.
-    find_package(nlohmann_json 3 REQUIRED)
     add_library(omni_robot_fakes STATIC ${fake_sources})
     target_include_directories(omni_robot_fakes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robot)
     target_link_libraries(omni_robot_fakes PUBLIC omni_robot_core PRIVATE nlohmann_json::nlohmann_json)

@@ -64,7 +64,8 @@ says how (see apps/robot/configs/).
 constexpr const char* kReplayHelp = R"(usage: omni-robot replay --config FILE [--set KEY=VALUE]... [--task NAME] [--dabn freeze|adapt] [--output-dir DIR] [--quiet]
 
 Runs the policy over recorded episodes (the config's replay section) and reports the
-per-joint action error against the recorded actions (a table and JSON).
+per-joint action error against the recorded actions (a table and JSON): the first action
+and the ensembled one, and the chunk's steps k = T/2 and k = T against the actions recorded then.
 )";
 
 constexpr const char* kEvalHelp = R"(usage: omni-robot eval --config FILE [--trials N] [--seed S] [--output-dir DIR] [--task NAME]

@@ -336,6 +336,14 @@ TEST_F(RecordReplay, ReplayGivesAFiniteErrorTableAndRepeatsBitForBit) {
   }
   ASSERT_EQ(report["episodes"].size(), 2u);
   EXPECT_EQ(report["episodes"][0]["steps"].as<std::size_t>(), lengths[0]);
+  // The tiny policy's chunk is 4: its steps k = 2 and k = 4 against the actions recorded
+  // then, over every step that has them (k - 1 fewer per episode).
+  for (const auto& [k, missing] : {std::pair{"2", 1u}, std::pair{"4", 3u}}) {
+    const YAML::Node table = report["chunk_steps"][k];
+    ASSERT_TRUE(table.IsMap()) << "chunk step " << k;
+    EXPECT_EQ(table["steps"].as<std::size_t>(), total - 2 * missing) << "chunk step " << k;
+    EXPECT_GT(table["mae_all"].as<double>(), 0) << "chunk step " << k;
+  }
 
   // The same episode replayed by the two runs (episode_0 is the first of one, the second of
   // the other): the same actions, bit for bit.

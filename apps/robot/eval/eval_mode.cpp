@@ -14,6 +14,8 @@
 //     lift_m: 0.05          # success: the object held this far above its rest height ...
 //     hold_s: 1.0           # ... for this long
 //     video_trials: 2       # annotated.avi shows the first trials (0: no video)
+//     actor: policy         # policy | expert: the scripted expert (teleop/scripted_expert.h)
+//                           #   through the same stages: how well the demonstrations do
 //
 // Writes eval.json, annotated.avi and trials.png (every trial's end frame, head view, in a
 // grid) into the output dir and prints the success table.
@@ -35,6 +37,7 @@
 #include "modes.h"
 #include "policy/policy.h"
 #include "policy/policy_stage.h"
+#include "teleop/expert_stage.h"
 #include "viz/annotator.h"
 
 namespace omni::robot {
@@ -46,9 +49,11 @@ struct EvalSettings {
   std::int64_t seed = 1000;
   double time_limit_s = 10, lift_m = 0.05, hold_s = 1.0;
   int video_trials = 2;
+  bool expert = false;  // the scripted expert instead of the policy: the task's upper bound
 
   static EvalSettings from_config(const Params& eval) {
     EvalSettings s;
+    s.expert = eval.choice("actor", {"policy", "expert"}, "policy") == "expert";
     const std::int64_t trials = eval.integer("trials", 20);
     if (trials < 1 || trials > 100000) eval.fail("trials", "must be from 1 to 100000");
     s.trials = static_cast<int>(trials);
@@ -130,30 +135,43 @@ int run_eval(const Params& config, const AppOptions& options) {
   loop_settings.simulated = true;  // trials are judged on simulated time, whatever loop.clock says
   for (const char* other : {"record", "replay"}) config.child(other);
   if (!config.has("scene")) config.fail("scene", "missing: eval judges trials on the synthetic scene's world");
-  config.child("robot"), config.list("cameras");  // the Rig's sections (it checks them)
+  config.child("scene"), config.child("robot"), config.list("cameras");  // the Rig's sections (it checks them)
   const Params masking_section = config.child("masking");
+  const Params policy_section = config.child("policy");
   config.reject_unknown();
 
-  Policy policy(config.child("policy"), options.config_dir);
-  const PolicyInfo& info = policy.info();
-  const auto fits = [&info](const Params& robot_section, const Robot& robot) {
-    check_policy_fits_robot(robot_section, info, robot);
-  };
-  std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, info.camera_names, 0, fits);
+  // The policy (the expert needs none; its views are the config's cameras, in order).
+  std::optional<Policy> policy;
+  std::vector<std::string> views;
+  Rig::RobotCheck fits;
+  if (!settings.expert) {
+    policy.emplace(policy_section, options.config_dir);
+    views = policy->info().camera_names;
+    fits = [info = policy->info()](const Params& robot_section, const Robot& robot) {
+      check_policy_fits_robot(robot_section, info, robot);
+    };
+  }
+  std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, views, 0, fits);
+  if (views.empty()) views = rig->camera_names();
+  const std::size_t dof = rig->robot().dof();
   const std::int64_t base_seed = rig->scene()->seed();
   const std::string scene_name = rig->scene()->name();
-  ImagePipeline pipeline(masking_section, keep, info.camera_names, info.image_height, info.image_width,
-                         options.config_dir);
+  const std::string actor_name = settings.expert ? std::string("scripted expert") : policy_section.string("model");
+  std::optional<ImagePipeline> pipeline;
+  if (policy) {
+    const PolicyInfo& info = policy->info();
+    pipeline.emplace(masking_section, keep, views, info.image_height, info.image_width, options.config_dir);
+  }
   std::filesystem::create_directories(options.output_dir);
   const std::filesystem::path out(options.output_dir);
-  Annotator annotator(outputs_section, options.output_dir, info.camera_names, info.chunk_size, info.action_dim);
+  Annotator annotator(outputs_section, options.output_dir, views, policy ? policy->info().chunk_size : 1,
+                      static_cast<int>(dof));
   outputs_section.reject_unknown();
 
   if (!options.quiet) {
-    std::printf("omni-robot eval: %d trials of %s, seeds %lld..%lld, %.0f s each, policy %s\n", settings.trials,
+    std::printf("omni-robot eval: %d trials of %s, seeds %lld..%lld, %.0f s each, %s\n", settings.trials,
                 scene_name.c_str(), static_cast<long long>(settings.seed),
-                static_cast<long long>(settings.seed + settings.trials - 1), settings.time_limit_s,
-                config.child("policy").string("model").c_str());
+                static_cast<long long>(settings.seed + settings.trials - 1), settings.time_limit_s, actor_name.c_str());
     std::fflush(stdout);
   }
   std::vector<TrialResult> results;
@@ -162,15 +180,22 @@ int run_eval(const Params& config, const AppOptions& options) {
   for (int i = 0; i < settings.trials && !stop_requested(); ++i) {
     TrialResult result;
     result.seed = settings.seed + i;
-    rig.emplace(config, loop_settings, options.config_dir, info.camera_names, result.seed - base_seed);
+    rig.emplace(config, loop_settings, options.config_dir, views, result.seed - base_seed);
     SyntheticScene& scene = *rig->scene();
-    PolicyStage policy_stage(pipeline, policy, rig->stopwatch());
-    policy_stage.reset();
+    std::optional<PolicyStage> policy_stage;
+    std::optional<ExpertStage> expert_stage;
+    ActionStage* actor = nullptr;
+    if (policy) {
+      actor = &policy_stage.emplace(*pipeline, *policy, rig->stopwatch());
+    } else {
+      actor = &expert_stage.emplace(scene, dof, rig->stopwatch());
+    }
+    actor->reset();
     std::optional<AnnotationWorker> worker;
     if (i < settings.video_trials) worker.emplace(annotator, true);
     LoopDevices devices;
     devices.cameras = rig->cameras();
-    devices.actor = &policy_stage;
+    devices.actor = actor;
     devices.robot = &rig->robot();
     devices.annotation = worker ? &*worker : nullptr;
     ControlLoop loop(loop_settings, std::move(devices), rig->clock(), rig->stopwatch(), rig->robot_state(),
@@ -231,7 +256,8 @@ int run_eval(const Params& config, const AppOptions& options) {
                                  {"pick_s", r.outcome.pick_s},
                                  {"success_s", r.outcome.success_s}});
   }
-  json["model"] = config.child("policy").string("model");
+  json["model"] = settings.expert ? std::string() : policy_section.string("model");
+  json["actor"] = settings.expert ? "expert" : "policy";
   json["scene"] = scene_name;
   json["time_limit_s"] = settings.time_limit_s;
   json["stopped"] = static_cast<int>(results.size()) < settings.trials;

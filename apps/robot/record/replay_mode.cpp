@@ -33,6 +33,7 @@
 #include "loop/temporal_ensembler.h"
 #include "modes.h"
 #include "policy/policy.h"
+#include "policy/policy_stage.h"
 #include "record/episode_file.h"
 #include "vision/image_pipeline.h"
 #include "viz/annotator.h"
@@ -183,6 +184,8 @@ int run_replay(const Params& config, const AppOptions& options) {
   replay.reject_unknown();
   ImagePipeline pipeline(config.child("masking"), prompts, info.camera_names, info.image_height, info.image_width,
                          options.config_dir);
+  const RealtimeClock stopwatch;
+  PolicyStage policy_stage(pipeline, policy, stopwatch);
 
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
@@ -200,8 +203,18 @@ int run_replay(const Params& config, const AppOptions& options) {
   const std::size_t state_dim = static_cast<std::size_t>(info.state_dim);
   TemporalEnsembler ensembler(static_cast<std::size_t>(info.chunk_size), action_dim, loop.ensemble_k);
   ErrorTable first_total(action_dim), ensembled_total(action_dim);
-  std::vector<Frame> frames(views);
-  std::vector<double> qpos(state_dim), recorded(action_dim), first(action_dim), ensembled(action_dim),
+  // The chunk's later steps against what was recorded then: a policy that copies its state
+  // into its first action has a small first-action error and a fixed point anywhere; its
+  // error at k = T/2 and k = T is large.
+  const std::size_t chunk = static_cast<std::size_t>(info.chunk_size);
+  const std::vector<std::size_t> later_steps = chunk >= 2 ? std::vector<std::size_t>{std::max<std::size_t>(2, chunk / 2), chunk}
+                                                          : std::vector<std::size_t>{};
+  std::vector<ErrorTable> later_total(later_steps.size(), ErrorTable(action_dim));
+  Observation observation{std::vector<Frame>(views), std::vector<double>(state_dim)};
+  std::vector<Frame>& frames = observation.frames;
+  std::vector<double>& qpos = observation.state;
+  std::vector<float> predicted(chunk * action_dim);
+  std::vector<double> recorded(action_dim), first(action_dim), ensembled(action_dim), later(action_dim),
       row(2 * action_dim);
   std::vector<std::string> action_files;
   std::string episodes_json;
@@ -234,7 +247,7 @@ int run_replay(const Params& config, const AppOptions& options) {
   for (std::size_t e = 0; e < files.size() && !stopped; ++e) {
     EpisodeReader reader(files[e]);  // checked above (its rows are size-checked on every read)
     const std::vector<std::size_t>& camera_of_view = cameras_of_views[e];
-    pipeline.reset();
+    policy_stage.reset();
     ensembler.clear();
     std::unique_ptr<ActionLog> actions;
     if (write_actions) {
@@ -257,13 +270,18 @@ int run_replay(const Params& config, const AppOptions& options) {
         frames[v].stamp = stamp;
         frames[v].sequence = t;
       }
-      pipeline.process(frames, policy.images());
       reader.read_qpos(t, qpos);
-      std::span<float> state = policy.state();
-      for (std::size_t d = 0; d < state_dim; ++d) state[d] = static_cast<float>(qpos[d]);
-      policy.run();
-      const std::span<const float> chunk = policy.actions();
+      ActTiming timing;
+      policy_stage.act(observation, predicted, timing);
+      const std::span<const float> chunk = predicted;
       for (std::size_t d = 0; d < action_dim; ++d) first[d] = chunk[d];
+      for (std::size_t i = 0; i < later_steps.size(); ++i) {
+        const std::size_t k = later_steps[i];
+        if (t + k - 1 >= reader.length()) continue;
+        reader.read_action(t + k - 1, recorded);
+        for (std::size_t d = 0; d < action_dim; ++d) later[d] = chunk[(k - 1) * action_dim + d];
+        later_total[i].add(later, recorded);
+      }
       ensembler.add(static_cast<std::int64_t>(t), chunk);
       if (!ensembler.action_at(static_cast<std::int64_t>(t), ensembled)) ensembled = first;
       reader.read_action(t, recorded);
@@ -299,13 +317,25 @@ int run_replay(const Params& config, const AppOptions& options) {
   }
 
   const std::vector<std::string> pictures = annotator.finish();
-  if (!options.quiet) print_table(first_total, ensembled_total);
+  if (!options.quiet) {
+    print_table(first_total, ensembled_total);
+    for (std::size_t i = 0; i < later_steps.size(); ++i) {
+      std::printf("chunk step k=%zu (of %zu): MAE %.6f RMSE %.6f max %.6f over %llu steps\n", later_steps[i], chunk,
+                  later_total[i].mae_all(), later_total[i].rmse_all(), later_total[i].max_all(),
+                  static_cast<unsigned long long>(later_total[i].steps));
+    }
+  }
   const std::string json_path = (std::filesystem::path(output_dir) / "replay.json").string();
   {
     std::ofstream json(json_path);
     json << "{\n  \"joints\": " << action_dim << ",\n  \"steps\": " << first_total.steps
          << ",\n  \"stopped\": " << (stopped ? "true" : "false") << ",\n  \"ensemble_k\": " << json_number(loop.ensemble_k)
          << ",\n  \"first\": " << json_table(first_total) << ",\n  \"ensembled\": " << json_table(ensembled_total)
+         << ",\n  \"chunk_steps\": {";
+    for (std::size_t i = 0; i < later_steps.size(); ++i) {
+      json << (i ? ", " : "") << "\"" << later_steps[i] << "\": " << json_table(later_total[i]);
+    }
+    json << "}"
          << ",\n  \"episodes\": [\n    " << episodes_json << "\n  ],\n  \"action_files\": [";
     for (std::size_t i = 0; i < action_files.size(); ++i) json << (i ? ", " : "") << json_string(action_files[i]);
     json << "],\n  \"pictures\": [";

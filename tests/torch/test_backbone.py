@@ -7,8 +7,11 @@ import torch
 import torchvision
 from torch import nn
 
+from omniadapt import tiny_config
 from omniadapt.backbone import ResNet18Backbone, load_torchvision_resnet18
 from omniadapt.dabn import DABN, dabn_modules
+from omniadapt.synthetic import write_synthetic_episodes
+from omniadapt.train import train
 
 
 class BackboneTest(unittest.TestCase):
@@ -50,6 +53,24 @@ class BackboneTest(unittest.TestCase):
             ref = features(x)
             for k in range(2):
                 torch.testing.assert_close(ours(x, k), ref, atol=1e-4, rtol=1e-4)
+
+    def test_train_loads_pretrained_and_keeps_it_frozen(self):
+        torch.manual_seed(1)
+        state = torchvision.models.resnet18(weights=None).state_dict()
+        cfg = tiny_config(backbone_width=64)  # torchvision's widths, tiny everything else
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "resnet18.pth")
+            torch.save(state, path)
+            write_synthetic_episodes(os.path.join(d, "pick"), cfg.camera_names,
+                                     num_episodes=1, length=4, image_size=cfg.image_size)
+            model, history = train(cfg, {"pick": os.path.join(d, "pick")}, steps=2,
+                                   batch_size=2, pretrained=path, log=lambda *_: None)
+        self.assertEqual(history["steps"], 2)
+        convs = {n: m for n, m in model.backbone.named_modules() if isinstance(m, nn.Conv2d)}
+        self.assertEqual(len(convs), 20)
+        for name, conv in convs.items():
+            self.assertFalse(conv.weight.requires_grad)
+            torch.testing.assert_close(conv.weight, state[name + ".weight"], atol=0, rtol=0)
 
 
 if __name__ == "__main__":

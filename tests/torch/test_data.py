@@ -5,11 +5,21 @@ import unittest
 import _support  # noqa: F401
 import h5py
 import numpy as np
+import torch
 
-from omniadapt.data import EpisodeDataset, normalization_stats
+from omniadapt.data import EpisodeDataset, normalization_stats, random_shift
 from omniadapt.synthetic import write_synthetic_episodes
 
 CAMS = ["cam_high", "cam_wrist"]
+
+
+def translate(view, dy, dx):
+    """view [C, H, W] moved down dy, right dx px; uncovered pixels 0."""
+    out = torch.zeros_like(view)
+    h, w = view.shape[1:]
+    out[:, max(dy, 0):h + min(dy, 0), max(dx, 0):w + min(dx, 0)] = \
+        view[:, max(-dy, 0):h + min(-dy, 0), max(-dx, 0):w + min(-dx, 0)]
+    return out
 
 
 class DataTest(unittest.TestCase):
@@ -49,6 +59,28 @@ class DataTest(unittest.TestCase):
         np.testing.assert_array_equal(last["is_pad"].numpy(), [False, False, True, True])
         np.testing.assert_array_equal(last["actions"][:2].numpy(), action[4:6])
         np.testing.assert_array_equal(last["actions"][2:].numpy(), np.stack([action[5]] * 2))
+
+    def test_batch_equals_stacked_items(self):
+        ds = EpisodeDataset(self.paths, CAMS, chunk_size=4)
+        self.assertEqual(ds.episode.tolist(), [0] * 6 + [1] * 6)
+        indices = [11, 0, 4, 4, 7]  # repeats, both episodes, padded chunks
+        batch = ds.batch(indices)
+        for b, i in enumerate(indices):
+            for key, value in ds[i].items():
+                torch.testing.assert_close(batch[key][b], value, atol=0, rtol=0)
+
+    def test_random_shift(self):
+        rng = np.random.default_rng(0)
+        images = torch.from_numpy(rng.integers(1, 256, (3, 2, 3, 16, 20), dtype=np.uint8))
+        out = random_shift(images, np.random.default_rng(1))
+        self.assertEqual(out.shape, images.shape)
+        self.assertEqual(out.dtype, torch.uint8)
+        self.assertFalse(torch.equal(out, images))
+        torch.testing.assert_close(random_shift(images, np.random.default_rng(1)), out)
+        for view, moved in zip(images.reshape(-1, 3, 16, 20), out.reshape(-1, 3, 16, 20)):
+            # each view is its input translated by some (dy, dx) within 4 px, zeros elsewhere
+            self.assertTrue(any(torch.equal(moved, translate(view, dy, dx))
+                                for dy in range(-4, 5) for dx in range(-4, 5)))
 
     def test_cli(self):
         from omniadapt.synthetic import main

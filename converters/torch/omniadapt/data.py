@@ -1,4 +1,4 @@
-"""Episodes in the ACT HDF5 layout (synthetic ones: synthetic.py).
+"""Episodes in the ACT HDF5 layout (synthetic ones: synthetic.py), held in memory.
 
 One file per episode (``episode_<i>.hdf5``):
   /observations/images/<camera>  uint8 [L, H, W, 3]
@@ -15,7 +15,6 @@ import os
 import h5py
 import numpy as np
 import torch
-from torch.utils.data import Dataset
 
 
 def episode_paths(directory: str):
@@ -25,46 +24,89 @@ def episode_paths(directory: str):
     return paths
 
 
-class EpisodeDataset(Dataset):
-    """Every (episode, timestep) pair; items are dicts of tensors:
-    images uint8 [N, 3, H, W], qpos float [13], actions float [T, 13], is_pad bool [T],
-    task int64 []."""
+def _episode_shape(path, camera_names):
+    """(length, (H, W)) of one episode, checking that every camera agrees with /action."""
+    with h5py.File(path, "r") as f:
+        length = f["/action"].shape[0]
+        sizes = set()
+        for cam in camera_names:
+            shape = f[f"/observations/images/{cam}"].shape
+            if shape[0] != length:
+                raise ValueError(f"{path}: camera {cam} length differs from /action")
+            sizes.add(tuple(shape[1:3]))
+    if len(sizes) > 1:
+        raise ValueError(f"{path}: cameras differ in image size {sorted(sizes)}")
+    return length, sizes.pop()
+
+
+class EpisodeDataset:
+    """Every (episode, timestep) of ``paths``, read into memory once.
+
+    Arrays over all S timesteps of all episodes, in path order: ``images`` uint8
+    [S, N, 3, H, W] (views in camera order), ``qpos`` and ``action`` float32 [S, 13],
+    ``episode`` [S] (index into paths). ``batch(indices)`` gathers samples by numpy
+    indexing; ``ds[i]`` is one sample: images uint8 [N, 3, H, W], qpos float [13],
+    actions float [T, 13], is_pad bool [T], task int64 []."""
 
     def __init__(self, paths, camera_names, chunk_size: int, task_index: int = 0):
         self.paths = list(paths)
         self.camera_names = list(camera_names)
         self.chunk_size = chunk_size
         self.task_index = task_index
-        self.index = []
-        for e, p in enumerate(self.paths):
-            with h5py.File(p, "r") as f:
-                length = f["/action"].shape[0]
-                for cam in self.camera_names:
-                    if f[f"/observations/images/{cam}"].shape[0] != length:
-                        raise ValueError(f"{p}: camera {cam} length differs from /action")
-            self.index += [(e, t) for t in range(length)]
+        lengths, sizes = zip(*(_episode_shape(p, self.camera_names) for p in self.paths))
+        if len(set(sizes)) > 1:
+            raise ValueError(f"episodes differ in image size: {sorted(set(sizes))}")
+        self.image_size = sizes[0]
+        ends = np.cumsum(lengths)
+        self.episode = np.repeat(np.arange(len(lengths)), lengths)
+        self._last = np.repeat(ends - 1, lengths)   # each sample's episode's last timestep
+        self.images = np.empty((ends[-1], len(self.camera_names), 3, *self.image_size), np.uint8)
+        qpos, action = [], []
+        for path, start, end in zip(self.paths, ends - lengths, ends):
+            with h5py.File(path, "r") as f:
+                for n, cam in enumerate(self.camera_names):
+                    self.images[start:end, n] = f[f"/observations/images/{cam}"][()].transpose(0, 3, 1, 2)
+                qpos.append(f["/observations/qpos"][()])
+                action.append(f["/action"][()])
+        self.qpos = np.concatenate(qpos).astype(np.float32)
+        self.action = np.concatenate(action).astype(np.float32)
 
     def __len__(self):
-        return len(self.index)
+        return len(self.episode)
 
     def __getitem__(self, i):
-        e, t = self.index[i]
-        with h5py.File(self.paths[e], "r") as f:
-            images = np.stack([f[f"/observations/images/{c}"][t] for c in self.camera_names])
-            qpos = f["/observations/qpos"][t]
-            actions = f["/action"][t:t + self.chunk_size]
-        n = actions.shape[0]
-        is_pad = np.zeros(self.chunk_size, dtype=bool)
-        if n < self.chunk_size:
-            actions = np.concatenate([actions, np.repeat(actions[-1:], self.chunk_size - n, 0)])
-            is_pad[n:] = True
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        return {k: v[0] for k, v in self.batch([i]).items()}
+
+    def batch(self, indices):
+        """Samples ``indices`` stacked: images [B, N, 3, H, W], qpos [B, 13],
+        actions [B, T, 13], is_pad [B, T], task [B]."""
+        i = np.asarray(indices, dtype=np.int64)
+        steps = i[:, None] + np.arange(self.chunk_size)
+        last = self._last[i][:, None]
         return {
-            "images": torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))),
-            "qpos": torch.from_numpy(qpos.astype(np.float32)),
-            "actions": torch.from_numpy(actions.astype(np.float32)),
-            "is_pad": torch.from_numpy(is_pad),
-            "task": torch.tensor(self.task_index, dtype=torch.long),
+            "images": torch.from_numpy(self.images[i]),
+            "qpos": torch.from_numpy(self.qpos[i]),
+            "actions": torch.from_numpy(self.action[np.minimum(steps, last)]),
+            "is_pad": torch.from_numpy(steps > last),
+            "task": torch.full((len(i),), self.task_index, dtype=torch.long),
         }
+
+
+def random_shift(images: torch.Tensor, rng: np.random.Generator, pad: int = 4) -> torch.Tensor:
+    """DrQ's augmentation: every view of every sample moved by its own random (dy, dx)
+    in [-pad, pad] px; uncovered pixels are 0 (black, like the masked background).
+    images uint8 [B, N, 3, H, W] -> same shape and dtype."""
+    b, n, _, h, w = images.shape
+    padded = images.new_zeros(b, n, 3, h + 2 * pad, w + 2 * pad)
+    padded[..., pad:pad + h, pad:pad + w] = images
+    offsets = rng.integers(0, 2 * pad + 1, size=(b, n, 2))
+    out = torch.empty_like(images)
+    for i, j in np.ndindex(b, n):
+        y, x = offsets[i, j]
+        out[i, j] = padded[i, j, :, y:y + h, x:x + w]
+    return out
 
 
 def normalization_stats(paths, min_std: float = 1e-2):

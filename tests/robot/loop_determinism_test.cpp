@@ -48,6 +48,26 @@ TEST_F(LoopDeterminism, SimulatedRunsRepeatBitForBit) {
   EXPECT_FALSE(a == testing::read_file(dir_ / "c" / "actions.npy"));
 }
 
+TEST_F(LoopDeterminism, TargetsPastTheJointLimitsAreClampedNotHeld) {
+  // The untrained tiny policy asks for about +-2 on every DOF; the hand's range here is 0..0.5
+  // (as a trained one asks for 1.002 of a 0..1 closed hand): the targets are clamped to the
+  // range, so the hand moves to its limit and the safety filter never has to hold.
+  std::string config = testing::loop_config(model_);
+  const std::string wide = "lower: [-3.1, -3.1, -3.1, -3.1, -3.1, -3.1], upper: [3.1, 3.1, 3.1, 3.1, 3.1, 3.1]";
+  config.replace(config.find(wide), wide.size(), "lower: [0, 0, 0, 0, 0, 0], upper: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]");
+  ASSERT_EQ(testing::run_loop(config, {}, dir_ / "clamped", 2.0), 0);
+  EXPECT_GT(testing::metric_counter(dir_ / "clamped" / "metrics.json", "targets_clamped_to_limits"), 0);
+  EXPECT_EQ(testing::metric_counter(dir_ / "clamped" / "metrics.json", "safety_out_of_limits"), 0);
+  const auto rows = testing::read_actions(dir_ / "clamped" / "actions.npy", 13);
+  ASSERT_GT(rows.size(), 150u);
+  for (const auto& row : rows) {
+    for (std::size_t d = 8; d < 14; ++d) {
+      EXPECT_GE(row[d], 0.0);
+      EXPECT_LE(row[d], 0.5);
+    }
+  }
+}
+
 TEST_F(LoopDeterminism, ClosedLoopOverARecordedEpisodeRepeatsBitForBit) {
   // Record 2 s of the scripted demonstration in the synthetic scene (omni-robot record),
   // then run the loop twice with those recorded frames as the cameras.

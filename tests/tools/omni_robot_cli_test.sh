@@ -8,10 +8,13 @@ CONVERT=$2
 G=$3
 . "$(dirname "$0")/cli_expect.sh"
 
-expect 0 "usage: omni-robot run\|record\|replay" -- "$ROBOT" --help
+expect 0 "usage: omni-robot run\|record\|replay\|eval" -- "$ROBOT" --help
 expect 0 "usage: omni-robot run --config" -- "$ROBOT" run --help
 expect 0 "usage: omni-robot record" -- "$ROBOT" record --help
 expect 0 "usage: omni-robot replay" -- "$ROBOT" replay --help
+expect 0 "usage: omni-robot eval" -- "$ROBOT" eval --help
+expect 2 "--trials takes a whole number >= 1, got '0'" -- "$ROBOT" eval --config x.yaml --trials 0
+expect 2 "--seed takes a whole number >= 0, got 'x'" -- "$ROBOT" eval --config x.yaml --seed x
 expect 2 "no mode given" -- "$ROBOT"
 expect 2 "unknown mode 'fly'" -- "$ROBOT" fly
 expect 2 "no config given" -- "$ROBOT" run
@@ -73,5 +76,17 @@ cmp -s "$T/run1/actions.npy" "$T/run2/actions.npy" || fail "two simulated runs s
 # outputs.dir is relative to the config's folder; --output-dir (above) to the working folder.
 expect 0 "metrics: $T/from_config/metrics.json" -- "$ROBOT" run --config "$T/tiny.yaml" --duration 0.3 --set outputs.dir=from_config --quiet
 expect 0 "task task_b" -- "$ROBOT" run --config "$T/tiny.yaml" --task task_b --dabn adapt --duration 0.5 --output-dir "$T/run3"
+
+# eval: 2 short trials (the untrained tiny policy: no rate is judged, only the machinery).
+expect 0 "success +2 +[0-9]+ " -- "$ROBOT" eval --config "$T/tiny.yaml" --trials 2 --seed 5 --set eval.time_limit_s=1 --output-dir "$T/eval"
+for f in eval.json trials.png annotated.avi; do
+  [ -s "$T/eval/$f" ] || fail "eval did not write $f"
+done
+grep -q '"seeds": \[' "$T/eval/eval.json" || fail "eval.json has no seeds"
+expect 0 "eval: trial 2/2 seed 6" -- "$ROBOT" eval --config "$T/tiny.yaml" --trials 2 --seed 5 --set eval.time_limit_s=1 --output-dir "$T/eval2"
+cmp -s "$T/eval/eval.json" <(sed "s|$T/eval2|$T/eval|g" "$T/eval2/eval.json") || fail "two evals of the same seeds differ"
+printf 'policy: {model: tiny.omni}\n' > "$T/no_scene.yaml"
+expect 2 "config: scene: missing" -- "$ROBOT" eval --config "$T/no_scene.yaml"
+expect 2 "config: eval.actor: 'human' is not one of: policy, expert" -- "$ROBOT" eval --config "$T/tiny.yaml" --set eval.actor=human
 
 if [ "$failures" -eq 0 ]; then echo "omni-robot CLI: all checks passed"; else echo "omni-robot CLI: $failures failed"; exit 1; fi

@@ -263,7 +263,9 @@ int run_eval(const Params& config, const AppOptions& options) {
   json["stopped"] = static_cast<int>(results.size()) < settings.trials;
   const std::string strip = (out / "trials.png").string();
   if (!end_frames.empty()) {
-    check(cv::imwrite(strip, grid(end_frames, 10)), strip + ": cannot write");
+    std::vector<std::uint8_t> png;
+    check(cv::imencode(".png", grid(end_frames, 10), png), strip + ": cannot encode the picture");
+    write_file_durably(strip, std::string(png.begin(), png.end()));
     json["end_frames"] = strip;
   }
   json["video"] = pictures.empty() ? "" : pictures.front();

@@ -13,6 +13,17 @@ double rate_key(const Params& rates, std::string_view key, double fallback) {
   return hz;
 }
 
+// Clamps q into the joint ranges; true when a value moved.
+bool clamp_to(const JointLimits& limits, std::span<double> q) {
+  bool clamped = false;
+  for (std::size_t d = 0; d < q.size(); ++d) {
+    const double v = std::clamp(q[d], limits.lower[d], limits.upper[d]);
+    clamped = clamped || v != q[d];
+    q[d] = v;
+  }
+  return clamped;
+}
+
 }  // namespace
 
 LoopSettings LoopSettings::from_config(const Params& rates, const Params& smoothing, const Params& safety,
@@ -255,8 +266,15 @@ void ControlLoop::command_tick(Nanos /*deadline*/) {
   const std::int64_t step = policy_step_at(now);
   if (step != last_step_) retarget = true;
   last_step_ = step;
-  if (retarget && ensembler_.action_at(step, target_)) limiter_.set_target(now, target_);
+  // A target just past a joint's range (a closed hand's 1.0 predicted as 1.002) is the limit
+  // itself, and so is a limited trajectory that carries past it: both clamped here and
+  // counted; the safety filter still checks what is sent.
+  if (retarget && ensembler_.action_at(step, target_)) {
+    targets_clamped_ += clamp_to(devices_.robot->limits(), target_) ? 1 : 0;
+    limiter_.set_target(now, target_);
+  }
   limiter_.command_at(now, candidate_);
+  clamp_to(devices_.robot->limits(), candidate_);
   const SafetyVerdict verdict = safety_.filter(candidate_, command_);
   if (verdict != SafetyVerdict::kSafe) {
     watchdog_.safety_hold();
@@ -303,6 +321,7 @@ MetricCounters ControlLoop::counters() const {
       {"policy_ticks", d(policy_ticks_)},
       {"policy_ticks_without_observation", d(no_observation_ticks_)},
       {"chunks_accepted", d(chunks_accepted_)},
+      {"targets_clamped_to_limits", d(targets_clamped_)},
       {"commands_sent", d(commands_sent())},
       {"stale_camera_ticks", d(w.stale_camera_ticks)},
       {"slow_policy_chunks_dropped", d(w.slow_policy_ticks)},

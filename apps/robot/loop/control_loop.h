@@ -6,7 +6,8 @@
 //                  slow-stage checks -> SPSC -> command; a copy of the tick to the
 //                  annotation worker
 //   command_tick   read the robot, take new chunks into the temporal ensembler, watchdog,
-//                  ensembled target at the current policy step -> motion limiter ->
+//                  ensembled target at the current policy step, clamped to the joint
+//                  limits (counted) -> motion limiter (clamped again) ->
 //                  interpolated command -> safety filter -> robot, action log
 // stages() lists them for a scheduler (loop/scheduler.h): the realtime one runs each on its
 // own periodic thread, the simulated one calls them in deadline order on one thread. Decisions use the loop clock
@@ -159,6 +160,7 @@ class ControlLoop {
   Nanos pending_camera_stamp_ = -1;
   std::atomic<std::uint64_t> commands_sent_{0};  // read by the progress line from another thread
   std::uint64_t chunks_accepted_ = 0;
+  std::uint64_t targets_clamped_ = 0;  // ensembled targets outside the joint limits
 };
 
 }  // namespace omni::robot

@@ -11,6 +11,7 @@
 #include "omni/error.h"
 #include "omni/graph/model_file.h"
 #include "omni/graph/op_schema.h"
+#include "temp_path.h"
 
 namespace omni::graph {
 namespace {
@@ -105,7 +106,7 @@ TEST(ModelFile, RoundTripsValuesAttributesAndMetadata) {
 }
 
 TEST(ModelFile, WritesAtomicallyAndReadsBackThroughMmap) {
-  const std::string path = ::testing::TempDir() + "/roundtrip.omni";
+  const std::string path = omni::testing::temp_path("roundtrip.omni");
   write_model_file(sample_graph(), path);
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
   const Graph r = read_model_file(path);
@@ -121,7 +122,7 @@ TEST(ModelFile, WriteToAnImpossiblePathLeavesNothing) {
 TEST(ModelLoader, RejectsMissingEmptyAndNonRegularFiles) {
   EXPECT_THROW(read_model_file("/nonexistent.omni"), Error);
   EXPECT_THROW(read_model_file("/tmp"), Error);
-  const std::string empty = ::testing::TempDir() + "/empty.omni";
+  const std::string empty = omni::testing::temp_path("empty.omni");
   std::fclose(std::fopen(empty.c_str(), "wb"));
   EXPECT_THROW(read_model_file(empty), Error);
   std::filesystem::remove(empty);

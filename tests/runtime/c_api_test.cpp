@@ -6,6 +6,7 @@
 
 #include "omni/graph/graph.h"
 #include "omni/graph/model_file.h"
+#include "temp_path.h"
 
 extern "C" int omni_c_api_compiles_as_c(void);
 
@@ -18,7 +19,7 @@ std::string write_relu_model() {
   g.add_node("Relu", {x}, {y});
   g.outputs = {y};
   omni::graph::infer_shapes(g);
-  const std::string path = ::testing::TempDir() + "/c_api.omni";
+  const std::string path = omni::testing::temp_path("c_api.omni");
   omni::graph::write_model_file(g, path);
   return path;
 }

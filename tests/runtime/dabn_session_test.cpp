@@ -14,6 +14,7 @@
 #include "omni/omni_c.h"
 #include "allocation_counter.h"
 #include "op_test.h"
+#include "temp_path.h"
 
 namespace omni {
 namespace {
@@ -175,7 +176,7 @@ TEST(DabnSession, AdaptedStateSurvivesAMove) {
 TEST(DabnSession, FromAModelFile) {
   Graph g = two_layer_model();
   graph::infer_shapes(g);
-  const std::string path = ::testing::TempDir() + "/dabn_session.omni";
+  const std::string path = omni::testing::temp_path("dabn_session.omni");
   graph::write_model_file(g, path);
   Session file = Session::load(path);
   Session memory = session();
@@ -194,7 +195,7 @@ TEST(DabnSession, FromAModelFile) {
 TEST(DabnSession, CApi) {
   Graph g = two_layer_model();
   graph::infer_shapes(g);
-  const std::string path = ::testing::TempDir() + "/dabn_c_api.omni";
+  const std::string path = omni::testing::temp_path("dabn_c_api.omni");
   graph::write_model_file(g, path);
   omni_session* s = nullptr;
   ASSERT_EQ(omni_session_load(path.c_str(), 1, &s), OMNI_OK) << omni_last_error();

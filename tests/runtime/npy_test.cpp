@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "omni/error.h"
+#include "temp_path.h"
 
 namespace omni {
 namespace {
@@ -27,7 +28,7 @@ std::vector<uint8_t> bytes_of(const std::string& header, size_t data_bytes) {
 }
 
 TEST(Npy, RoundTripsEveryDtype) {
-  const std::string path = ::testing::TempDir() + "/t.npy";
+  const std::string path = omni::testing::temp_path("t.npy");
   const std::vector<float> f = {1.5f, -2.0f, 3.0f, 4.0f, 5.0f, 6.0f};
   write_npy(path, DType::kFloat32, {2, 3}, f.data());
   NpyArray a = read_npy(path);

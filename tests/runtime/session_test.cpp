@@ -6,6 +6,7 @@
 #include "omni/graph/model_file.h"
 #include "omni/omni.h"
 #include "op_test.h"
+#include "temp_path.h"
 
 namespace omni {
 namespace {
@@ -129,7 +130,7 @@ TEST(Session, ReshapesAreViewsExceptForGraphOutputs) {
 TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
   Graph g = relu_chain(2);
   g.metadata["producer"] = std::string("session_test");
-  const std::string path = ::testing::TempDir() + "/chain.omni";
+  const std::string path = omni::testing::temp_path("chain.omni");
   graph::infer_shapes(g);
   graph::write_model_file(g, path);
   SessionOptions reference;

@@ -2,7 +2,7 @@
 //
 //   record:
 //     episodes: 1             # how many episodes (files episode_0.hdf5 ... in the output dir)
-//     episode_s: 8            # seconds of each episode (the scripted expert picks in about 4)
+//     episode_s: 8            # seconds of each episode (the scripted expert picks and lifts in about 3)
 //     reset_s: 2              # passive: unrecorded seconds before each episode for the operator
 //                             #   to reset the scene (scripted: every episode starts from the
 //                             #   config's initial state in its own world, scene.seed + i)

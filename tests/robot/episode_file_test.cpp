@@ -172,7 +172,9 @@ TEST(EpisodeFile, AFlushedEpisodeSurvivesAProcessThatDies) {
   int status = 0;
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFEXITED(status));
-  EpisodeReader reader(path.string());
+  // Never closed: it keeps its temporary name (no partial file carries the final one).
+  EXPECT_FALSE(fs::exists(path));
+  EpisodeReader reader(path.string() + ".tmp");
   EXPECT_EQ(reader.length(), 3u);
   cv::Mat bgr;
   reader.read_bgr(0, 2, bgr);

@@ -373,6 +373,7 @@ TEST_F(RecordReplay, ReplayRejectsEpisodesThatDoNotFitThePolicy) {
     const cv::Mat frame(32, 40, CV_8UC3, cv::Scalar(0, 0, 0));
     const std::vector<double> row(14, 0.0);
     writer.append(std::vector<cv::Mat>{frame, frame}, row, row);
+    writer.close();
   }
   try {
     replay_into(dir / "out", replay_config(model, (dir / "short_state.hdf5").string()));
@@ -384,6 +385,7 @@ TEST_F(RecordReplay, ReplayRejectsEpisodesThatDoNotFitThePolicy) {
     EpisodeWriter writer((dir / "other_cameras.hdf5").string(), {{"top", 32, 40}}, 13, true);
     const std::vector<double> row(13, 0.0);
     writer.append(std::vector<cv::Mat>{cv::Mat(32, 40, CV_8UC3, cv::Scalar(0, 0, 0))}, row, row);
+    writer.close();
   }
   try {
     replay_into(dir / "out", replay_config(model, (dir / "other_cameras.hdf5").string()));

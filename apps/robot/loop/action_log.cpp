@@ -1,5 +1,7 @@
 #include "loop/action_log.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -16,8 +18,8 @@ constexpr std::size_t kHeaderBytes = 128;
 
 ActionLog::ActionLog(const std::string& path, std::size_t dof)
     : path_(path), dof_(dof), buffer_(1 << 16), row_(dof + 1) {
-  file_ = std::fopen(path.c_str(), "wb");
-  check(file_ != nullptr, "cannot write " + path + ": " + std::strerror(errno));
+  file_ = std::fopen((path + ".tmp").c_str(), "wb");
+  check(file_ != nullptr, "cannot write " + path + ".tmp: " + std::strerror(errno));
   std::setvbuf(file_, buffer_.data(), _IOFBF, buffer_.size());
   write_header();
 }
@@ -55,12 +57,30 @@ void ActionLog::append(double time_s, std::span<const double> command) {
 }
 
 void ActionLog::close() {
-  if (!file_) return;
-  if (std::fseek(file_, 0, SEEK_SET) != 0) write_failed_ = true;
+  if (!file_) {
+    check(error_.empty(), error_);
+    return;
+  }
+  const std::string tmp = path_ + ".tmp";
+  int error = 0;
+  const auto failed = [&error](bool bad) {
+    if (bad && error == 0) error = errno != 0 ? errno : EIO;
+  };
+  errno = 0;
+  failed(write_failed_);
+  failed(std::fseek(file_, 0, SEEK_SET) != 0);
   write_header();
-  const bool close_failed = std::fclose(file_) != 0;
+  failed(write_failed_);
+  failed(std::fflush(file_) != 0);
+  failed(::fsync(::fileno(file_)) != 0);
+  failed(std::fclose(file_) != 0);
   file_ = nullptr;
-  check(!write_failed_ && !close_failed, "writing " + path_ + " failed");
+  if (error == 0 && std::rename(tmp.c_str(), path_.c_str()) != 0) error = errno;
+  if (error != 0) {
+    std::remove(tmp.c_str());
+    error_ = "writing " + path_ + " failed: " + std::strerror(error);
+  }
+  check(error_.empty(), error_);
 }
 
 }  // namespace omni::robot

@@ -2,6 +2,8 @@
 // the loop time in seconds since the start and then the command. Rows stream into a stdio
 // buffer allocated when the file opens (no allocation per row); close() fixes the header's
 // row count. Float64, so two runs can be compared bit for bit (`cmp`, or numpy).
+// Durable: the rows go to PATH.tmp, which close() flushes, fsyncs and renames to PATH; on a
+// write error no file carries the final name and every later close() reports the error again.
 #pragma once
 
 #include <cstddef>
@@ -27,7 +29,8 @@ class ActionLog {
   std::size_t rows() const { return rows_; }
 
   void append(double time_s, std::span<const double> command);
-  // Writes the final header and closes; throws omni::Error on a write error.
+  // Writes the final header and closes; throws omni::Error naming the file on a write error
+  // (this call's or an earlier one's).
   void close();
 
  private:
@@ -40,6 +43,7 @@ class ActionLog {
   std::vector<char> buffer_;
   std::vector<double> row_;
   bool write_failed_ = false;
+  std::string error_;  // the write error close() found, reported by every later close()
 };
 
 }  // namespace omni::robot

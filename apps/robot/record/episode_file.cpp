@@ -1,10 +1,14 @@
 #include "record/episode_file.h"
 
+#include <fcntl.h>
 #include <hdf5.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <unistd.h>
+
 #include <array>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -159,18 +163,28 @@ struct EpisodeWriter::Impl {
   std::vector<cv::Mat> rgb;  // per camera, reused
   ExtendibleDataset qpos, action;
 
-  void close() {
+  // Closes the file; publish: fsync PATH.tmp and rename it to PATH (else it stays .tmp).
+  void close(bool publish) {
     // Datasets and groups first: the file closes for real only when nothing in it is open.
     image_datasets.clear();
     qpos = {};
     action = {};
     images.reset();
     observations.reset();
-    if (file.valid()) {
-      const hid_t id = file.get();
-      const herr_t status = H5Fflush(id, H5F_SCOPE_GLOBAL);
-      file.reset();
-      if (status < 0) fail(path, "cannot flush the file" + hdf5_error_detail());
+    if (!file.valid()) return;
+    const hid_t id = file.get();
+    const herr_t status = H5Fflush(id, H5F_SCOPE_GLOBAL);
+    file.reset();
+    if (status < 0) fail(path, "cannot flush the file" + hdf5_error_detail());
+    if (!publish) return;
+    const std::string tmp = path + ".tmp";
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    const bool synced = fd >= 0 && ::fsync(fd) == 0;
+    if (fd >= 0) ::close(fd);
+    if (!synced || std::rename(tmp.c_str(), path.c_str()) != 0) {
+      const std::string reason = std::strerror(errno);
+      std::remove(tmp.c_str());
+      fail(path, "cannot finish the file (" + reason + ")");
     }
   }
 };
@@ -194,7 +208,8 @@ EpisodeWriter::EpisodeWriter(const std::string& path, std::vector<EpisodeCamera>
     if (camera.height <= 0 || camera.width <= 0) fail(path, "camera '" + camera.name + "' has no frame size");
   }
 
-  w.file = checked_handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, path,
+  // Written as PATH.tmp, renamed to PATH by close(): no partial episode carries the final name.
+  w.file = checked_handle(H5Fcreate((path + ".tmp").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, path,
                           "cannot create the file");
   const H5Handle bool_type = h5py_bool_type(path);
   const std::int8_t sim_value = sim ? 1 : 0;
@@ -231,7 +246,7 @@ EpisodeWriter::EpisodeWriter(const std::string& path, std::vector<EpisodeCamera>
 
 EpisodeWriter::~EpisodeWriter() {
   try {
-    impl_->close();
+    impl_->close(false);
   } catch (const Error&) {
   }
 }
@@ -275,7 +290,7 @@ void EpisodeWriter::flush() {
 
 void EpisodeWriter::close() {
   silence_hdf5_errors();
-  impl_->close();
+  impl_->close(true);
 }
 
 std::size_t EpisodeWriter::length() const { return impl_->length; }

@@ -11,7 +11,9 @@
 // each frame JPEG-compressed instead: /observations/images/<camera> uint8 [T, padded bytes]
 // (plus /compress_len and attribute compress); the reader decodes those too. The writer's datasets are chunked and
 // extendible (a chunk per frame, like ACT's), so frames are appended as they come; flush()
-// makes everything written so far readable, close() finishes the file.
+// makes everything written so far readable, close() finishes the file. The file is written as
+// PATH.tmp and close() fsyncs and renames it to PATH: an episode that never closed (an error,
+// a crash) stays PATH.tmp, readable up to its last flush, and never carries the final name.
 //
 // Files are untrusted input: the reader validates groups, ranks, dtypes and lengths up front
 // and throws omni::Error naming the file and the problem for anything else (not HDF5, a
@@ -41,7 +43,7 @@ class EpisodeWriter {
   // rows have `dim` values. `task` (may be empty) is stored as the task attribute.
   EpisodeWriter(const std::string& path, std::vector<EpisodeCamera> cameras, std::size_t dim, bool sim,
                 const std::string& task = {});
-  ~EpisodeWriter();  // close(), errors swallowed: call close() to see them
+  ~EpisodeWriter();  // closes without publishing (the file stays PATH.tmp): call close()
   EpisodeWriter(const EpisodeWriter&) = delete;
   EpisodeWriter& operator=(const EpisodeWriter&) = delete;
 

@@ -20,7 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "core/config_path.h"
+#include "core/durable_file.h"
 #include "loop/action_log.h"
 #include "loop/control_loop.h"
 #include "loop/temporal_ensembler.h"
@@ -327,7 +328,7 @@ int run_replay(const Params& config, const AppOptions& options) {
   }
   const std::string json_path = (std::filesystem::path(output_dir) / "replay.json").string();
   {
-    std::ofstream json(json_path);
+    std::ostringstream json;
     json << "{\n  \"joints\": " << action_dim << ",\n  \"steps\": " << first_total.steps
          << ",\n  \"stopped\": " << (stopped ? "true" : "false") << ",\n  \"ensemble_k\": " << json_number(loop.ensemble_k)
          << ",\n  \"first\": " << json_table(first_total) << ",\n  \"ensembled\": " << json_table(ensembled_total)
@@ -341,7 +342,7 @@ int run_replay(const Params& config, const AppOptions& options) {
     json << "],\n  \"pictures\": [";
     for (std::size_t i = 0; i < pictures.size(); ++i) json << (i ? ", " : "") << json_string(pictures[i]);
     json << "]\n}\n";
-    check(static_cast<bool>(json), json_path + ": cannot write");
+    write_file_durably(json_path, json.str());
   }
   if (!options.quiet) {
     std::printf("replay: wrote %s\n", json_path.c_str());

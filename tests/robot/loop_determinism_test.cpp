@@ -11,6 +11,8 @@
 namespace omni::robot {
 namespace {
 
+namespace fs = std::filesystem;
+
 class LoopDeterminism : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -66,6 +68,32 @@ TEST_F(LoopDeterminism, TargetsPastTheJointLimitsAreClampedNotHeld) {
       EXPECT_LE(row[d], 0.5);
     }
   }
+}
+
+TEST_F(LoopDeterminism, AFailingCameraMakesTheLoopHoldAndItRecovers) {
+  // cam_wrist throws from its 30th grab (1 s) to its 60th (2 s): the run goes on, holds, and
+  // moves again once frames come back.
+  const std::string config = testing::loop_config(model_);
+  const std::string cameras = "cameras=[{name: cam_wrist, source: test_pattern, width: 80, height: 64, "
+                              "fail_from_frame: 30, fail_until_frame: 60}, "
+                              "{name: cam_high, source: test_pattern, width: 80, height: 64}]";
+  ASSERT_EQ(testing::run_loop(config, {cameras}, dir_ / "unplugged", 3.0), 0);
+  const fs::path metrics = dir_ / "unplugged" / "metrics.json";
+  EXPECT_EQ(testing::metric_counter(metrics, "camera_errors"), 30);
+  EXPECT_GT(testing::metric_counter(metrics, "policy_ticks_without_observation"), 0);
+  EXPECT_EQ(testing::metric_counter(metrics, "holds_no_fresh_action"), 1);
+  const auto rows = testing::read_actions(dir_ / "unplugged" / "actions.npy", 13);
+  // Held (no command streamed) during the outage, after the action deadline; moving again after.
+  std::size_t during = 0, after = 0;
+  for (const auto& row : rows) {
+    during += row[0] > 1.3 && row[0] < 2.0 ? 1 : 0;
+    after += row[0] > 2.2 ? 1 : 0;
+  }
+  EXPECT_EQ(during, 0u);
+  EXPECT_GT(after, 60u);
+  double moved = 0;
+  for (std::size_t d = 1; d <= 13; ++d) moved = std::max(moved, std::abs(rows.back()[d] - rows[rows.size() - after][d]));
+  EXPECT_GT(moved, 1e-3);
 }
 
 TEST_F(LoopDeterminism, ClosedLoopOverARecordedEpisodeRepeatsBitForBit) {

@@ -24,13 +24,16 @@
 namespace omni::robot::testing {
 
 // cameras[i]: {name, source: test_pattern, width, height, freeze_at_frame (optional: from
-// that frame on every frame keeps the stamp of that frame: a stuck driver)}.
+// that frame on every frame keeps the stamp of that frame: a stuck driver), fail_from_frame,
+// fail_until_frame (optional: grabs in [from, until) throw, as an unplugged camera's do)}.
 class TestPatternCamera final : public Camera {
  public:
   TestPatternCamera(const Params& params, const CameraContext& context)
       : name_(params.string("name")),
         size_(static_cast<int>(params.integer("width", 80)), static_cast<int>(params.integer("height", 64))),
         freeze_at_(params.integer("freeze_at_frame", -1)),
+        fail_from_(params.integer("fail_from_frame", -1)),
+        fail_until_(params.integer("fail_until_frame", -1)),
         read_state_(context.read_robot_state),
         state_(context.state_dim, 0.0),
         salt_(static_cast<int>(name_.size() * 37 % 255)) {}
@@ -38,6 +41,10 @@ class TestPatternCamera final : public Camera {
   std::string_view name() const override { return name_; }
 
   bool grab(Nanos now, Frame& frame) override {
+    const auto attempt = static_cast<std::int64_t>(attempts_++);
+    if (fail_from_ >= 0 && attempt >= fail_from_ && attempt < fail_until_) {
+      throw Error(name_ + ": VIDIOC_DQBUF failed: No such device (test pattern unplugged)");
+    }
     if (read_state_) read_state_(state_);
     frame.bgr.create(size_, CV_8UC3);
     const int seq = static_cast<int>(sequence_);
@@ -66,7 +73,8 @@ class TestPatternCamera final : public Camera {
  private:
   std::string name_;
   cv::Size size_;
-  std::int64_t freeze_at_;
+  std::int64_t freeze_at_, fail_from_, fail_until_;
+  std::uint64_t attempts_ = 0;
   std::function<void(std::span<double>)> read_state_;
   std::vector<double> state_;
   int salt_;

@@ -132,7 +132,17 @@ void ControlLoop::capture_tick(Nanos /*deadline*/) {
   const Nanos began = stopwatch_.now();
   const Nanos now = clock_.now();
   for (std::size_t i = 0; i < devices_.cameras.size(); ++i) {
-    if (!devices_.cameras[i]->grab(now, slot->frames[i])) {
+    bool delivered = false;
+    try {
+      delivered = devices_.cameras[i]->grab(now, slot->frames[i]);
+    } catch (const Error& e) {
+      // A failed camera does not end the run: nothing is published, the policy's frames go
+      // stale, the watchdog skips them and the command stage holds until the camera delivers
+      // again (grab is retried every tick).
+      if (camera_errors_++ == 0) first_camera_error_ = e.what();
+      return;
+    }
+    if (!delivered) {
       input_ended_.store(true, std::memory_order_release);
       return;
     }
@@ -327,6 +337,7 @@ MetricCounters ControlLoop::counters() const {
       {"slow_policy_chunks_dropped", d(w.slow_policy_ticks)},
       {"nonfinite_chunks_dropped", d(nonfinite_chunks_)},
       {"observation_queue_full", d(observation_queue_full_)},
+      {"camera_errors", d(camera_errors_)},
       {"chunk_queue_full", d(chunk_queue_full_)},
       {"link_losses", d(w.link_losses)},
       {"reconnects", d(w.reconnects)},

@@ -1,6 +1,7 @@
 // The closed loop's three stages over the devices of a run, independent of who calls them:
 //   capture_tick   one frame per view (model view order) + the robot state at that moment
-//                  -> SPSC -> action stage
+//                  -> SPSC -> action stage (a camera that throws publishes nothing: its
+//                  frames go stale and the loop holds until it delivers again)
 //   action_tick    newest observation: stale check, the action stage (loop/action_stage.h:
 //                  the policy's mask + pack + inference, or a teleoperator), finiteness and
 //                  slow-stage checks -> SPSC -> command; a copy of the tick to the
@@ -31,6 +32,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "camera/camera.h"
@@ -112,6 +114,9 @@ class ControlLoop {
   const Watchdog& watchdog() const { return watchdog_; }
   const SafetyFilter& safety() const { return safety_; }
   std::uint64_t commands_sent() const { return commands_sent_.load(std::memory_order_relaxed); }
+  // Failed grabs and the first one's message, after the loop stopped.
+  std::uint64_t camera_errors() const { return camera_errors_; }
+  const std::string& first_camera_error() const { return first_camera_error_; }
   // Every count of the run by name, for metrics.json (read after the loop stopped).
   MetricCounters counters() const;
 
@@ -153,6 +158,8 @@ class ControlLoop {
   std::uint64_t policy_ticks_ = 0, no_observation_ticks_ = 0, nonfinite_chunks_ = 0, chunk_queue_full_ = 0;
   // capture thread
   std::uint64_t observation_queue_full_ = 0;
+  std::uint64_t camera_errors_ = 0;
+  std::string first_camera_error_;
   // command thread
   std::vector<double> measured_, target_, candidate_, command_;
   std::int64_t last_step_ = -1;

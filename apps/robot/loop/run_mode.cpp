@@ -38,6 +38,10 @@ void print_report(const ControlLoop& loop, const AnnotationWorker& worker, const
   print_metrics_table(stdout, loop.metrics());
   std::printf("\n%s", loop.watchdog().report().c_str());
   std::printf("safety: %s\n", safety.summary().c_str());
+  if (loop.camera_errors() > 0) {
+    std::printf("cameras: %llu failed grabs (the loop held meanwhile); the first: %s\n",
+                static_cast<unsigned long long>(loop.camera_errors()), loop.first_camera_error().c_str());
+  }
   std::printf("annotation: %llu ticks drawn, %llu dropped (drawing was busy)\n",
               static_cast<unsigned long long>(worker.taken()), static_cast<unsigned long long>(worker.dropped()));
   std::printf("masks: %llu frames, %llu first-frame segmentations, %llu views re-initialized by the consistency check",

@@ -212,7 +212,7 @@ int run_eval(const Params& config, const AppOptions& options) {
     limits.duration = static_cast<Nanos>(settings.time_limit_s * 1e9);
     limits.should_stop = [&] { return judge.done() || stop_requested() || loop.input_ended(); };
     try {
-      rig->drive(loop.run({judging}), limits);
+      rig->drive(loop.schedule({judging}), limits);
     } catch (...) {
       loop.finish();
       throw;

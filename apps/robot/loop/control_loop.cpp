@@ -87,13 +87,13 @@ ControlLoop::ControlLoop(const LoopSettings& settings, LoopDevices devices, Cloc
 
 std::vector<ScheduledStage> ControlLoop::stages(Nanos t0) {
   start(t0);
-  return {{capture_start(), settings_.camera_period, &metrics_.capture_thread, [this](Nanos d) { capture_tick(d); }},
-          {policy_start(), settings_.policy_period, &metrics_.policy_thread, [this](Nanos d) { action_tick(d); }},
-          {command_start(), settings_.command_period, &metrics_.command_thread, [this](Nanos d) { command_tick(d); }}};
+  return {{capture_start(), settings_.camera_period, &metrics_.capture_thread, [this](Nanos d) { capture_tick(d); }, 1},
+          {policy_start(), settings_.policy_period, &metrics_.policy_thread, [this](Nanos d) { action_tick(d); }, 2},
+          {command_start(), settings_.command_period, &metrics_.command_thread, [this](Nanos d) { command_tick(d); }, 0}};
 }
 
-Run ControlLoop::run(std::vector<ScheduledStage> extra) {
-  Run r;
+Schedule ControlLoop::schedule(std::vector<ScheduledStage> extra) {
+  Schedule r;
   r.start = [this, extra = std::move(extra)](Nanos t0) {
     std::vector<ScheduledStage> all = stages(t0);
     for (ScheduledStage s : extra) {

@@ -23,7 +23,9 @@
 //     ensemble_k: 0.01     # temporal ensembling weights exp(-k i), i = 0 the oldest prediction
 //   loop:
 //     clock: realtime      # realtime (wall clock, three threads) | simulated (one thread, no sleeping)
-//     realtime_priority: 0 # > 0: SCHED_FIFO at this priority for the loop threads (needs CAP_SYS_NICE)
+//     realtime_priority: 0 # > 0: SCHED_FIFO for the loop threads (needs CAP_SYS_NICE): the command
+//                          #   thread at it, capture one below, the policy (and the runtime's
+//                          #   worker threads, which inherit its priority) two below
 //     lock_memory: false   # mlockall before the loop (default: true when realtime_priority > 0)
 //                          #   (a memlock limit, ulimit -l, below the process size: a warning, no lock)
 //     policy_offset_s: 0.005  # the policy stage runs this long after the capture stage
@@ -100,7 +102,7 @@ class ControlLoop {
   std::vector<ScheduledStage> stages(Nanos t0);
   // The run a scheduler drives: this loop's stages plus `extra` ones (their start is an
   // offset from t0; listed before the command stage, which stops last).
-  Run run(std::vector<ScheduledStage> extra = {});
+  Schedule schedule(std::vector<ScheduledStage> extra = {});
 
   // Hold, close the action log and the robot. Never throws.
   void finish() noexcept;

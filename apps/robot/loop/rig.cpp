@@ -75,7 +75,7 @@ std::vector<std::string> Rig::camera_names() const {
   return names;
 }
 
-void Rig::drive(const Run& run, const RunLimits& limits) {
+void Rig::drive(const Schedule& run, const RunLimits& limits) {
   if (simulated_) {
     run_simulated(run, simulated_clock_, limits);
   } else {

@@ -45,7 +45,7 @@ class Rig {
   SyntheticScene* scene() { return scene_.get(); }
 
   // Runs `run` on this rig's clock (simulated or realtime scheduler).
-  void drive(const Run& run, const RunLimits& limits);
+  void drive(const Schedule& run, const RunLimits& limits);
 
  private:
   bool simulated_;

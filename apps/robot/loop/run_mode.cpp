@@ -124,7 +124,7 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
     };
   }
   try {
-    rig.drive(loop.run(), limits);
+    rig.drive(loop.schedule(), limits);
   } catch (...) {
     loop.finish();  // hold and close before the error reaches main
     throw;

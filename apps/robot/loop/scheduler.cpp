@@ -14,7 +14,11 @@ bool stop_now(const RunLimits& limits) { return limits.should_stop && limits.sho
 
 }  // namespace
 
-void run_simulated(const Run& run, SimulatedClock& clock, const RunLimits& limits) {
+int stage_priority(const Schedule& run, const ScheduledStage& stage) {
+  return run.realtime_priority > 0 ? std::max(1, run.realtime_priority - stage.priority_below) : 0;
+}
+
+void run_simulated(const Schedule& run, SimulatedClock& clock, const RunLimits& limits) {
   const Nanos t0 = clock.now();
   const std::vector<ScheduledStage> stages = run.start(t0);
   std::vector<Nanos> next(stages.size());
@@ -38,14 +42,14 @@ void run_simulated(const Run& run, SimulatedClock& clock, const RunLimits& limit
   }
 }
 
-void run_realtime(const Run& run, Clock& clock, const RunLimits& limits) {
+void run_realtime(const Schedule& run, Clock& clock, const RunLimits& limits) {
   if (run.lock_memory) lock_process_memory();
   // Connect first, then give every thread the same origin a little ahead.
   const Nanos t0 = clock.now() + 50'000'000;
   const std::vector<ScheduledStage> stages = run.start(t0);
   std::vector<std::unique_ptr<PeriodicThread>> threads;
   for (const ScheduledStage& s : stages) {
-    threads.push_back(std::make_unique<PeriodicThread>(clock, s.period, *s.stats, s.tick, run.realtime_priority));
+    threads.push_back(std::make_unique<PeriodicThread>(clock, s.period, *s.stats, s.tick, stage_priority(run, s)));
   }
   for (std::size_t i = 0; i < stages.size(); ++i) threads[i]->start(stages[i].start);
 

@@ -28,14 +28,22 @@ struct ScheduledStage {
   Nanos period = 0;
   PeriodicStats* stats = nullptr;  // ticks, jitter, misses (realtime)
   std::function<void(Nanos deadline)> tick;
+  // How far below the run's realtime_priority this stage's thread runs (0: at it). The
+  // control loop: command 0, capture 1, action (the policy, whose runtime worker threads
+  // inherit its priority) 2, so the command stream preempts an inference.
+  int priority_below = 0;
 };
 
-struct Run {
+struct Schedule {
   // Connects what the stages drive and returns their schedule, given the run's origin t0.
   std::function<std::vector<ScheduledStage>(Nanos t0)> start;
-  int realtime_priority = 0;  // SCHED_FIFO for the stage threads (0: normal scheduling)
+  int realtime_priority = 0;  // SCHED_FIFO of the highest stage thread (0: normal scheduling)
   bool lock_memory = false;
 };
+
+// The SCHED_FIFO priority of a stage's thread: the run's minus the stage's offset, at least 1
+// (0 when the run asks for none).
+int stage_priority(const Schedule& run, const ScheduledStage& stage);
 
 struct RunLimits {
   Nanos duration = 0;                 // run time; 0: until stopped
@@ -45,7 +53,7 @@ struct RunLimits {
 
 // Both stop at the limit; neither holds or closes anything (the caller does, also after an
 // exception, which they rethrow).
-void run_simulated(const Run& run, SimulatedClock& clock, const RunLimits& limits);
-void run_realtime(const Run& run, Clock& clock, const RunLimits& limits);
+void run_simulated(const Schedule& run, SimulatedClock& clock, const RunLimits& limits);
+void run_realtime(const Schedule& run, Clock& clock, const RunLimits& limits);
 
 }  // namespace omni::robot

@@ -181,7 +181,7 @@ int run_record(const Params& config, const AppOptions& options) {
                        static_cast<std::size_t>(episode_s * loop_settings.command_hz + 64));
       limits.should_stop = [&loop] { return stop_requested() || loop.input_ended(); };
       try {
-        rig->drive(loop.run(), limits);
+        rig->drive(loop.schedule(), limits);
       } catch (...) {
         loop.finish();
         throw;
@@ -194,7 +194,7 @@ int run_record(const Params& config, const AppOptions& options) {
       std::vector<Frame> frames(views.size());
       std::vector<double> q(dof, 0.0);
       PeriodicStats stats("record", loop_settings.camera_period, 16);
-      Run run;
+      Schedule run;
       run.realtime_priority = loop_settings.realtime_priority;
       run.lock_memory = loop_settings.lock_memory;
       run.start = [&](Nanos t0) {

@@ -1,8 +1,11 @@
 // Session: load once (schedule, kernel choice, prepack, memory plan), then run() walks a
 // flat list of prepared steps over one arena. Stateful kernels (DABN) get their state
 // writable in run() and the Session's task/DABN calls as ControlCommands between runs.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -37,6 +40,19 @@ struct DabnLayer {
 struct FreeDeleter {
   void operator()(std::byte* p) const { std::free(p); }
 };
+
+// Half of the physical memory (4 GiB where the system does not say).
+size_t default_arena_limit() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return size_t{4} << 30;
+  return static_cast<size_t>(pages) / 2 * static_cast<size_t>(page);
+}
+
+std::string mebibytes(size_t bytes) {
+  char text[48];
+  std::snprintf(text, sizeof text, "%.1f MiB", static_cast<double>(bytes) / (1 << 20));
+  return text;
+}
 
 }  // namespace
 
@@ -143,7 +159,15 @@ void Session::Impl::plan(const SessionOptions& options) {
     }
   }
 
+  const size_t arena_limit = options.max_arena_bytes ? options.max_arena_bytes : default_arena_limit();
+  const auto check_arena = [&](size_t bytes) {
+    check(bytes <= arena_limit, "the model needs an arena of " + mebibytes(bytes) + ", above the limit of " +
+                                    mebibytes(arena_limit) +
+                                    " (SessionOptions::max_arena_bytes; default half the physical memory)");
+  };
+  for (const auto& r : requests) check_arena(r.bytes);  // each first: their sum cannot overflow
   const runtime::MemoryPlan memory = runtime::plan_memory(requests);
+  check_arena(memory.arena_bytes);
   arena_bytes = memory.arena_bytes;
   for (const auto& r : requests) unshared_bytes += r.bytes;
   arena.reset(static_cast<std::byte*>(std::aligned_alloc(64, std::max<size_t>(64, (arena_bytes + 63) / 64 * 64))));

@@ -127,6 +127,28 @@ TEST(Session, ReshapesAreViewsExceptForGraphOutputs) {
   EXPECT_TRUE(std::equal(y.begin(), y.end(), r.output("y").values<const float>().begin()));
 }
 
+TEST(Session, RefusesAModelWhoseArenaExceedsTheLimit) {
+  // A few bytes of model can declare a tensor of any size: the arena is capped at load.
+  Graph huge;
+  const ValueId x = huge.add_input("x", DType::kFloat32, {1 << 20, 1 << 20});  // 4 TiB
+  const ValueId y = huge.add_value("y", DType::kFloat32, {});
+  huge.add_node("Relu", {x}, {y});
+  huge.outputs = {y};
+  try {
+    Session::from_graph(std::move(huge));
+    ADD_FAILURE() << "a 4 TiB arena was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the model needs an arena of 4194304.0 MiB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("max_arena_bytes"), std::string::npos) << e.what();
+  }
+  // An explicit limit: 8 KiB of activations fit under 64 KiB, not under 4 KiB.
+  SessionOptions roomy, tight;
+  roomy.max_arena_bytes = 64 << 10;
+  tight.max_arena_bytes = 4 << 10;
+  EXPECT_NO_THROW(Session::from_graph(relu_chain(2), roomy));
+  EXPECT_THROW(Session::from_graph(relu_chain(2), tight), Error);
+}
+
 TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
   Graph g = relu_chain(2);
   g.metadata["producer"] = std::string("session_test");

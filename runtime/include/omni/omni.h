@@ -114,6 +114,10 @@ class DabnSnapshot {
 struct SessionOptions {
   int threads = 1;
   KernelChoice kernels = KernelChoice::kFastest;
+  // The largest arena (activations and scratch) a model may ask for; a model file declaring
+  // more (a hostile one can declare terabytes in a few bytes) is refused at load with the
+  // size it needs. 0: half of this machine's physical memory.
+  size_t max_arena_bytes = 0;
 };
 
 // Where the time and memory of a loaded session go.

@@ -3,8 +3,11 @@
 // the protocol parser fed random bytes.
 #include "drivers/realman_arm.h"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
@@ -284,6 +287,34 @@ TEST_F(ArmFixture, RealtimePushServesReads) {
   for (int j = 0; j < 7; ++j) EXPECT_NEAR(q[j], degrees_to_radians(j + 1), 1e-12) << j;
 }
 
+TEST_F(ArmFixture, PushesFromAnotherAddressAreIgnored) {
+  FakeRealmanController fake({.dof = 7, .joints = {1000, 2000, 3000, 4000, 5000, 6000, 7000}});
+  auto arm = make_arm(fake.port(), ", realtime_push: {enabled: true, port: 0, cycle_ms: 5}");
+  arm->connect();
+  // Another host on the network (127.0.0.2: loopback, not the controller's 127.0.0.1)
+  // pushing a state of its own to the driver's port.
+  const int other = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(other, 0);
+  sockaddr_in from{};
+  from.sin_family = AF_INET;
+  from.sin_addr.s_addr = htonl(0x7f000002);
+  ASSERT_EQ(::bind(other, reinterpret_cast<sockaddr*>(&from), sizeof from), 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(arm->push_port()));
+  to.sin_addr.s_addr = htonl(0x7f000001);
+  const std::string forged = R"({"joint_status":{"joint_position":[90000,0,0,0,0,0,0]},"arm_err":0,"sys_err":0})";
+  std::vector<double> q(7);
+  for (int i = 0; i < 500 && arm->stats().foreign_datagrams == 0; ++i) {
+    ::sendto(other, forged.data(), forged.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    arm->read(q);
+  }
+  ::close(other);
+  EXPECT_GT(arm->stats().foreign_datagrams, 0u);
+  EXPECT_NEAR(q[0], degrees_to_radians(1), 1e-12) << "the forged state was taken";
+}
+
 TEST_F(ArmFixture, ConfigErrorsNameTheKey) {
   const auto make = [&](const std::string& yaml) {
     return RealmanArm(Params(YAML::Load(yaml), "robot.limbs[0]"), context);
@@ -315,7 +346,8 @@ TEST(RealmanProtocol, ParsesTheDocumentedReplies) {
   EXPECT_EQ(state.kind, realman::ReplyKind::arm_state);
   ASSERT_EQ(state.joints, 7u);
   EXPECT_EQ(state.joint[1], -2);
-  const realman::Reply push = realman::parse_reply(R"({"joint_status":{"joint_position":[10,20]},"arm_err":3})", "t");
+  const realman::Reply push =
+      realman::parse_reply(R"({"joint_status":{"joint_position":[10,20]},"arm_err":3,"sys_err":0})", "t");
   EXPECT_EQ(push.kind, realman::ReplyKind::pushed_state);
   EXPECT_EQ(push.joints, 2u);
   EXPECT_EQ(push.arm_err, 3);
@@ -325,6 +357,17 @@ TEST(RealmanProtocol, ParsesTheDocumentedReplies) {
   EXPECT_EQ(ack.ok, true);
   EXPECT_THROW(realman::parse_reply(R"({"state":"current_arm_state","arm_state":{"joint":[1.5]}})", "t"), LinkError);
   EXPECT_THROW(realman::parse_reply(R"({"state":"current_arm_state"})", "t"), LinkError);
+  // A state report without its error codes is broken, not "no error".
+  EXPECT_THROW(realman::parse_reply(R"({"state":"current_arm_state","arm_state":{"joint":[1],"arm_err":0}})", "t"),
+               LinkError);
+  EXPECT_THROW(realman::parse_reply(R"({"joint_status":{"joint_position":[10]},"arm_err":0})", "t"), LinkError);
+  // Joint values past a full turn are refused before any arithmetic (the step clamp would
+  // overflow on INT64_MAX).
+  EXPECT_THROW(realman::parse_reply(
+                   R"({"state":"current_arm_state","arm_state":{"joint":[9223372036854775807],"arm_err":0,"sys_err":0}})", "t"),
+               LinkError);
+  EXPECT_THROW(realman::parse_reply(R"({"joint_status":{"joint_position":[360001]},"arm_err":0,"sys_err":0})", "t"),
+               LinkError);
   EXPECT_THROW(realman::parse_reply(R"([1,2])", "t"), LinkError);
   EXPECT_THROW(realman::parse_reply(R"({"a":1}})", "t"), LinkError);
   EXPECT_THROW(realman::parse_reply("", "t"), LinkError);

@@ -174,6 +174,18 @@ int local_port(int fd) {
   return ntohs(address.sin_port);
 }
 
+std::uint32_t peer_address(int fd) {
+  sockaddr_in address{};
+  socklen_t length = sizeof address;
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) return 0;
+  return address.sin_addr.s_addr;
+}
+
+void quick_ack(int fd) noexcept {
+  const int on = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_QUICKACK, &on, sizeof on);
+}
+
 std::string local_address(int fd) {
   sockaddr_in address{};
   socklen_t length = sizeof address;

@@ -71,6 +71,12 @@ FileDescriptor udp_bind(const std::string& host, int port, std::string_view who)
 // The port a socket is bound to, and the local address of a connected socket ("a.b.c.d").
 int local_port(int fd);
 std::string local_address(int fd);
+// The connected peer's IPv4 address (network byte order; 0 if unknown).
+std::uint32_t peer_address(int fd);
+// Acknowledge received TCP data at once (TCP_QUICKACK, which Linux clears again after a
+// while): a peer that writes one reply in two segments with Nagle's algorithm on waits for
+// our ACK before sending the second, and a delayed ACK (~40 ms) would stall a 100 Hz stream.
+void quick_ack(int fd) noexcept;
 
 // Printable form of untrusted bytes for an error message: at most `limit` bytes, anything
 // outside printable ASCII as \xNN.

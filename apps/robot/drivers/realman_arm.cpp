@@ -1,5 +1,6 @@
 #include "drivers/realman_arm.h"
 
+#include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -31,16 +32,39 @@ std::string_view format_movej_canfd(std::span<const std::int64_t> joints, bool f
 
 namespace {
 
+// A command reply's optional error code (absent: 0).
 std::int64_t integer_member(std::string_view object, std::string_view key) {
   const auto value = json::member(object, key);
   if (!value) return 0;
   return json::integer(*value).value_or(0);
 }
 
+// A state report's error code: absent or not an integer is a broken reply, never "no error".
+std::int64_t required_integer(std::string_view object, std::string_view key, std::string_view who,
+                              std::string_view message) {
+  const auto value = json::member(object, key);
+  const auto number = value ? json::integer(*value) : std::nullopt;
+  if (!number) {
+    throw LinkError(std::string(who) + ": state without an integer " + std::string(key) + ": '" +
+                    link::printable(message) + "'");
+  }
+  return *number;
+}
+
+// Joint positions in 0.001 deg: anything past a full turn either way is no arm's (and would
+// overflow the driver's step arithmetic), so it is refused before any arithmetic.
+constexpr std::int64_t kMaxJointWire = 360'000;
+
 std::size_t joint_array(std::string_view array, std::span<std::int64_t> out, std::string_view who, std::string_view what) {
   const auto count = json::integers(array, out);
   if (!count) throw LinkError(std::string(who) + ": " + std::string(what) + " is not an array of at most " +
                               std::to_string(out.size()) + " integers: " + link::printable(array));
+  for (std::size_t i = 0; i < *count; ++i) {
+    if (out[i] < -kMaxJointWire || out[i] > kMaxJointWire) {
+      throw LinkError(std::string(who) + ": " + std::string(what) + "[" + std::to_string(i) + "] = " +
+                      std::to_string(out[i]) + " (0.001 deg) is outside any joint's range");
+    }
+  }
   return *count;
 }
 
@@ -73,13 +97,15 @@ Reply parse_reply(std::string_view message, std::string_view who) {
     if (!joint) throw LinkError(std::string(who) + ": arm state without arm_state.joint: '" + link::printable(message) + "'");
     reply.kind = ReplyKind::arm_state;
     reply.joints = joint_array(*joint, reply.joint, who, "arm_state.joint");
-    reply.arm_err = integer_member(*arm_state, "arm_err");
-    reply.sys_err = integer_member(*arm_state, "sys_err");
+    reply.arm_err = required_integer(*arm_state, "arm_err", who, message);
+    reply.sys_err = required_integer(*arm_state, "sys_err", who, message);
   } else if (const auto status = json::member(message, "joint_status")) {
     const auto position = json::member(*status, "joint_position");
     if (!position) throw LinkError(std::string(who) + ": pushed state without joint_status.joint_position");
     reply.kind = ReplyKind::pushed_state;
     reply.joints = joint_array(*position, reply.joint, who, "joint_status.joint_position");
+    reply.arm_err = required_integer(message, "arm_err", who, message);
+    reply.sys_err = required_integer(message, "sys_err", who, message);
   }
   return reply;
 }
@@ -168,6 +194,7 @@ void RealmanArm::drain_pending_lines() {
     }
     if (lines_.jammed()) fail("reply longer than " + std::to_string(realman::LineBuffer::kCapacity) + " bytes without a line end");
     const std::size_t n = link::read_available(tcp_.get(), lines_.space(), label());
+    link::quick_ack(tcp_.get());
     if (n == 0) return;
     lines_.commit(n);
   }
@@ -191,6 +218,7 @@ realman::Reply RealmanArm::exchange(std::string_view request, realman::ReplyKind
       fail("no reply to " + std::string(want_command) + " within " + std::to_string(static_cast<int>(reply_timeout_s_ * 1000)) + " ms");
     }
     const std::size_t n = link::read_available(tcp_.get(), lines_.space(), label());
+    link::quick_ack(tcp_.get());
     lines_.commit(n);
   }
   fail("no reply to " + std::string(want_command) + " among 256 other messages");
@@ -205,6 +233,7 @@ void RealmanArm::store_measured(const realman::Reply& reply) {
 
 void RealmanArm::open_link() {
   tcp_ = link::tcp_connect(host_, port_, connect_timeout_s_, label());
+  controller_address_ = link::peer_address(tcp_.get());
   lines_.clear();
   streaming_ = false;
   ++stats_.connects;
@@ -237,8 +266,15 @@ bool RealmanArm::take_pushed_state() {
   std::array<std::uint8_t, 4096> datagram;
   bool fresh = false;
   for (int i = 0; i < 64; ++i) {
-    const ssize_t n = ::recv(udp_.get(), datagram.data(), datagram.size(), MSG_DONTWAIT);
+    sockaddr_in sender{};
+    socklen_t sender_length = sizeof sender;
+    const ssize_t n = ::recvfrom(udp_.get(), datagram.data(), datagram.size(), MSG_DONTWAIT,
+                                 reinterpret_cast<sockaddr*>(&sender), &sender_length);
     if (n <= 0) break;
+    if (sender.sin_addr.s_addr != controller_address_) {  // only the controller pushes its state
+      ++stats_.foreign_datagrams;
+      continue;
+    }
     const std::string_view text(reinterpret_cast<const char*>(datagram.data()), static_cast<std::size_t>(n));
     const realman::Reply reply = realman::parse_reply(text, label());
     if (reply.kind != realman::ReplyKind::pushed_state) continue;

@@ -114,6 +114,7 @@ class RealmanArm final : public DeviceLimb {
     std::uint64_t stream_restarts = 0;  // first frame after a gap or a hold
     std::uint64_t state_requests = 0;
     std::uint64_t pushed_states = 0;    // reads served from the UDP push
+    std::uint64_t foreign_datagrams = 0;  // UDP datagrams from another address than the controller's (ignored)
     std::uint64_t connects = 0;
   };
 
@@ -149,6 +150,7 @@ class RealmanArm final : public DeviceLimb {
   std::string push_ip_;
 
   link::FileDescriptor tcp_, udp_;
+  std::uint32_t controller_address_ = 0;  // pushes are taken from this IPv4 address only
   realman::LineBuffer lines_;
   std::array<std::int64_t, realman::kMaxJoints> measured_{}, last_sent_{}, frame_{};
   std::array<char, 512> text_{};

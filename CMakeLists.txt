@@ -17,6 +17,13 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 option(OMNI_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(OMNI_BUILD_APPS "Build the command-line tools" ON)
 option(OMNI_BUILD_BENCH "Build the Google Benchmark suites (bench/)" ON)
+# A sanitizer build (scripts/test.sh makes one): OMNI_SANITIZE=address,undefined compiles and
+# links everything with -fsanitize=...; any report fails the test that triggered it.
+set(OMNI_SANITIZE "" CACHE STRING "Sanitizers for every target (e.g. address,undefined); empty: none")
+if(OMNI_SANITIZE)
+  add_compile_options(-fsanitize=${OMNI_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${OMNI_SANITIZE})
+endif()
 
 # Op schemas and kernels are declared with designated initializers that rely on member
 # defaults; GCC 12 would warn about every omitted member.

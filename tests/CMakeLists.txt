@@ -6,9 +6,16 @@ add_library(omni_test_support STATIC support/op_test.cpp)
 target_link_libraries(omni_test_support PUBLIC omni GTest::gtest)
 target_include_directories(omni_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
+# The tests that count heap allocations replace the allocation functions, as a sanitizer's
+# runtime does: a sanitizer build (OMNI_SANITIZE) leaves them out.
+set(OMNI_ALLOCATION_COUNTING_TESTS zero_allocation_test dabn_session_test allocation_optimized_test loop_allocation_test)
+
 # omni_add_test(SOURCE [extra libraries...])
 function(omni_add_test source)
   get_filename_component(name ${source} NAME_WE)
+  if(OMNI_SANITIZE AND name IN_LIST OMNI_ALLOCATION_COUNTING_TESTS)
+    return()
+  endif()
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE omni_test_support GTest::gtest_main ${ARGN})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -54,6 +61,9 @@ if(TARGET omni_robot_core)
     omni_add_test(${source} ${robot_test_libraries})
     # Tests convert the tiny golden policy with the build's tools (tests/robot/tiny_policy.h).
     get_filename_component(name ${source} NAME_WE)
+    if(NOT TARGET ${name})
+      continue()  # left out of a sanitizer build
+    endif()
     target_compile_definitions(${name} PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                OMNI_TOOLS_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
     add_dependencies(${name} omni-convert omni-demo-model)
@@ -62,10 +72,9 @@ endif()
 
 # The loader tests hand-craft files with the generated schema.
 target_link_libraries(model_file_test PRIVATE omni_model_schema ZLIB::ZLIB)
-# The tests that count heap allocations replace the allocation functions.
 add_library(omni_allocation_counter OBJECT support/allocation_counter.cpp)
 target_include_directories(omni_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-foreach(test zero_allocation_test dabn_session_test allocation_optimized_test loop_allocation_test)
+foreach(test ${OMNI_ALLOCATION_COUNTING_TESTS})
   if(TARGET ${test})
     target_link_libraries(${test} PRIVATE omni_allocation_counter)
   endif()

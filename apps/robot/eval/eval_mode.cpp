@@ -79,6 +79,55 @@ struct TrialResult {
   double time_s = 0;
 };
 
+// One trial on `rig` (its world drawn for `seed`): the policy (or, without one, the
+// scripted expert) through the control loop's stages plus the judge, until success or the
+// time limit. `video`: the annotator of the first trials (null: none).
+TrialResult run_trial(Rig& rig, std::int64_t seed, const EvalSettings& settings, const LoopSettings& loop_settings,
+                      Policy* policy, ImagePipeline* pipeline, Annotator* video) {
+  TrialResult result;
+  result.seed = seed;
+  SyntheticScene& scene = *rig.scene();
+  std::optional<PolicyStage> policy_stage;
+  std::optional<ExpertStage> expert_stage;
+  ActionStage* actor = nullptr;
+  if (policy) {
+    actor = &policy_stage.emplace(*pipeline, *policy, rig.stopwatch());
+  } else {
+    actor = &expert_stage.emplace(scene, rig.robot().dof(), rig.stopwatch());
+  }
+  actor->reset();
+  std::optional<AnnotationWorker> worker;
+  if (video) worker.emplace(*video, true);
+  LoopDevices devices;
+  devices.cameras = rig.cameras();
+  devices.actor = actor;
+  devices.robot = &rig.robot();
+  devices.annotation = worker ? &*worker : nullptr;
+  ControlLoop loop(loop_settings, std::move(devices), rig.clock(), rig.stopwatch(), rig.robot_state(),
+                   static_cast<std::size_t>(settings.time_limit_s * loop_settings.command_hz + 64));
+
+  SuccessJudge judge(settings.lift_m, settings.hold_s);
+  PeriodicStats judge_stats("judge", loop_settings.camera_period, 16);
+  ScheduledStage judging{0, loop_settings.camera_period, &judge_stats, [&](Nanos deadline) {
+                           result.time_s = to_seconds(deadline - loop.capture_start());
+                           judge.observe(result.time_s, scene.hand_position(), scene.object_position(),
+                                         scene.object_held(), scene.object_rest_height());
+                         }};
+  RunLimits limits;
+  limits.duration = static_cast<Nanos>(settings.time_limit_s * 1e9);
+  limits.should_stop = [&] { return judge.done() || stop_requested() || loop.input_ended(); };
+  try {
+    rig.drive(loop.schedule({judging}), limits);
+  } catch (...) {
+    loop.finish();
+    throw;
+  }
+  loop.finish();
+  if (worker) worker->finish();
+  result.outcome = judge.outcome();
+  return result;
+}
+
 // The end frame of a trial, labelled, for the strip.
 cv::Mat end_frame(SyntheticScene& scene, cv::Size size, const TrialResult& r) {
   cv::Mat frame;
@@ -117,6 +166,32 @@ void print_table(const std::vector<TrialResult>& results) {
   row("success", [](const TrialResult& r) { return r.outcome.success; });
 }
 
+// eval.json's counts and per-trial results.
+nlohmann::json results_json(const std::vector<TrialResult>& results) {
+  const auto count = [&](bool TrialOutcome::*field) {
+    return std::count_if(results.begin(), results.end(), [&](const TrialResult& r) { return r.outcome.*field; });
+  };
+  nlohmann::json json;
+  json["trials"] = results.size();
+  json["target"] = count(&TrialOutcome::target);
+  json["pick"] = count(&TrialOutcome::pick);
+  json["success"] = count(&TrialOutcome::success);
+  json["seeds"] = nlohmann::json::array();
+  json["per_trial"] = nlohmann::json::array();
+  for (const TrialResult& r : results) {
+    json["seeds"].push_back(r.seed);
+    json["per_trial"].push_back({{"seed", r.seed},
+                                 {"target", r.outcome.target},
+                                 {"pick", r.outcome.pick},
+                                 {"success", r.outcome.success},
+                                 {"time_s", r.time_s},
+                                 {"target_s", r.outcome.target_s},
+                                 {"pick_s", r.outcome.pick_s},
+                                 {"success_s", r.outcome.success_s}});
+  }
+  return json;
+}
+
 }  // namespace
 
 int run_eval(const Params& config, const AppOptions& options) {
@@ -153,7 +228,6 @@ int run_eval(const Params& config, const AppOptions& options) {
   }
   std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, views, 0, fits);
   if (views.empty()) views = rig->camera_names();
-  const std::size_t dof = rig->robot().dof();
   const std::int64_t base_seed = rig->scene()->seed();
   const std::string scene_name = rig->scene()->name();
   const std::string actor_name = settings.expert ? std::string("scripted expert") : policy_section.string("model");
@@ -165,7 +239,7 @@ int run_eval(const Params& config, const AppOptions& options) {
   std::filesystem::create_directories(options.output_dir);
   const std::filesystem::path out(options.output_dir);
   Annotator annotator(outputs_section, options.output_dir, views, policy ? policy->info().chunk_size : 1,
-                      static_cast<int>(dof));
+                      static_cast<int>(rig->robot().dof()));
   outputs_section.reject_unknown();
 
   if (!options.quiet) {
@@ -178,50 +252,12 @@ int run_eval(const Params& config, const AppOptions& options) {
   std::vector<cv::Mat> end_frames;
   int successes = 0;
   for (int i = 0; i < settings.trials && !stop_requested(); ++i) {
-    TrialResult result;
-    result.seed = settings.seed + i;
-    rig.emplace(config, loop_settings, options.config_dir, views, result.seed - base_seed);
-    SyntheticScene& scene = *rig->scene();
-    std::optional<PolicyStage> policy_stage;
-    std::optional<ExpertStage> expert_stage;
-    ActionStage* actor = nullptr;
-    if (policy) {
-      actor = &policy_stage.emplace(*pipeline, *policy, rig->stopwatch());
-    } else {
-      actor = &expert_stage.emplace(scene, dof, rig->stopwatch());
-    }
-    actor->reset();
-    std::optional<AnnotationWorker> worker;
-    if (i < settings.video_trials) worker.emplace(annotator, true);
-    LoopDevices devices;
-    devices.cameras = rig->cameras();
-    devices.actor = actor;
-    devices.robot = &rig->robot();
-    devices.annotation = worker ? &*worker : nullptr;
-    ControlLoop loop(loop_settings, std::move(devices), rig->clock(), rig->stopwatch(), rig->robot_state(),
-                     static_cast<std::size_t>(settings.time_limit_s * loop_settings.command_hz + 64));
-
-    SuccessJudge judge(settings.lift_m, settings.hold_s);
-    PeriodicStats judge_stats("judge", loop_settings.camera_period, 16);
-    ScheduledStage judging{0, loop_settings.camera_period, &judge_stats, [&](Nanos deadline) {
-                             result.time_s = to_seconds(deadline - loop.capture_start());
-                             judge.observe(result.time_s, scene.hand_position(), scene.object_position(),
-                                           scene.object_held(), scene.object_rest_height());
-                           }};
-    RunLimits limits;
-    limits.duration = static_cast<Nanos>(settings.time_limit_s * 1e9);
-    limits.should_stop = [&] { return judge.done() || stop_requested() || loop.input_ended(); };
-    try {
-      rig->drive(loop.schedule({judging}), limits);
-    } catch (...) {
-      loop.finish();
-      throw;
-    }
-    loop.finish();
-    if (worker) worker->finish();
-    result.outcome = judge.outcome();
+    const std::int64_t seed = settings.seed + i;
+    rig.emplace(config, loop_settings, options.config_dir, views, seed - base_seed);
+    const TrialResult result = run_trial(*rig, seed, settings, loop_settings, policy ? &*policy : nullptr,
+                                         pipeline ? &*pipeline : nullptr, i < settings.video_trials ? &annotator : nullptr);
     successes += result.outcome.success ? 1 : 0;
-    end_frames.push_back(end_frame(scene, scene.default_size(), result));
+    end_frames.push_back(end_frame(*rig->scene(), rig->scene()->default_size(), result));
     results.push_back(result);
     if (!options.quiet) {
       std::printf("eval: trial %d/%d seed %lld: %-7s %4.1f s (target %s, pick %s)  success so far %d/%d (%.0f%%)\n", i + 1,
@@ -235,27 +271,7 @@ int run_eval(const Params& config, const AppOptions& options) {
 
   // --- report ------------------------------------------------------------------------------
   if (!options.quiet) print_table(results);
-  nlohmann::json json;
-  const auto count = [&](bool TrialOutcome::*field) {
-    return std::count_if(results.begin(), results.end(), [&](const TrialResult& r) { return r.outcome.*field; });
-  };
-  json["trials"] = results.size();
-  json["target"] = count(&TrialOutcome::target);
-  json["pick"] = count(&TrialOutcome::pick);
-  json["success"] = count(&TrialOutcome::success);
-  json["seeds"] = nlohmann::json::array();
-  json["per_trial"] = nlohmann::json::array();
-  for (const TrialResult& r : results) {
-    json["seeds"].push_back(r.seed);
-    json["per_trial"].push_back({{"seed", r.seed},
-                                 {"target", r.outcome.target},
-                                 {"pick", r.outcome.pick},
-                                 {"success", r.outcome.success},
-                                 {"time_s", r.time_s},
-                                 {"target_s", r.outcome.target_s},
-                                 {"pick_s", r.outcome.pick_s},
-                                 {"success_s", r.outcome.success_s}});
-  }
+  nlohmann::json json = results_json(results);
   json["model"] = settings.expert ? std::string() : policy_section.string("model");
   json["actor"] = settings.expert ? "expert" : "policy";
   json["scene"] = scene_name;

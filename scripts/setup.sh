@@ -12,7 +12,7 @@ PACKAGES=(
   libopencv-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev libhdf5-dev
   nlohmann-json3-dev
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
-  python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py
+  python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib
 )
 
 # The aarch64 (Jetson) cross build: cross compiler, qemu to run its tests, arm64 libraries.

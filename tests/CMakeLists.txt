@@ -101,6 +101,11 @@ if(TARGET omni-robot AND TARGET omni-convert)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/omni_robot_cli_test.sh $<TARGET_FILE:omni-robot>
                    $<TARGET_FILE:omni-convert> ${PROJECT_SOURCE_DIR}/tests/golden/omniadapt_tiny)
   set_tests_properties(cli.omni_robot PROPERTIES LABELS cli)
+  # The paper's experiments pipeline, one row at its smallest (scripts/experiments.py).
+  add_test(NAME cli.experiments_smoke
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/experiments_smoke_test.sh
+                   ${PROJECT_SOURCE_DIR}/scripts/experiments.py $<TARGET_FILE_DIR:omni-robot>)
+  set_tests_properties(cli.experiments_smoke PROPERTIES LABELS cli)
 endif()
 
 # PyTorch -> ONNX -> omni-convert -> omni-run against PyTorch's outputs (Debian's python3-torch).

@@ -6,6 +6,9 @@ from dataclasses import dataclass, field
 from typing import List, Tuple
 
 VARIANTS = ("act", "hit")
+ATTENTIONS = ("cbam", "channel", "spatial", "none")   # cbam.py
+NORMS = ("dabn", "frozen")                            # dabn.py: DABN, or frozen statistics
+LOSSES = ("chunk", "l1")                              # loss.py
 
 # ImageNet statistics, applied inside the model after uint8 -> [0, 1].
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -28,6 +31,14 @@ class PolicyConfig:
     bn_eps: float = 1e-5
     bn_momentum: float = 0.1
     cbam_reduction: int = 16
+    # ablations and baselines (the paper's experiments): which CBAM gates, DABN or ACT's
+    # frozen BatchNorm, ACT's CVAE style encoder (z = 0 at inference) and its loss
+    attention: str = "cbam"
+    norm: str = "dabn"
+    cvae: bool = False
+    latent_dim: int = 32
+    kl_weight: float = 10.0
+    loss: str = "chunk"
     # transformer
     d_model: int = 512
     nhead: int = 8
@@ -40,8 +51,12 @@ class PolicyConfig:
         self.image_size = tuple(int(v) for v in self.image_size)
         self.camera_names = list(self.camera_names)
         self.task_names = list(self.task_names)
-        if self.variant not in VARIANTS:
-            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        for name, value, allowed in (("variant", self.variant, VARIANTS), ("attention", self.attention, ATTENTIONS),
+                                     ("norm", self.norm, NORMS), ("loss", self.loss, LOSSES)):
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+        if self.cvae and self.variant != "act":
+            raise ValueError("the CVAE style encoder is ACT's: it needs variant 'act'")
         if self.d_model % self.nhead:
             raise ValueError("d_model must be divisible by nhead")
         if self.d_model % 4:

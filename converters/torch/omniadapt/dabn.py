@@ -103,6 +103,9 @@ class DABN(nn.Module):
         self.register_buffer("running_var", torch.ones(num_tasks, num_features))
         self.register_buffer("num_batches_tracked", torch.zeros(num_tasks, dtype=torch.long))
         self.adapt = False          # eval-time online adaptation (see module docstring)
+        # ACT's FrozenBatchNorm2d: the running statistics are used in training too and never
+        # move (PolicyConfig.norm "frozen"; the routing then stays out of the optimizer).
+        self.frozen_statistics = False
         self._task = 0
         self._embedding = None
 
@@ -123,7 +126,7 @@ class DABN(nn.Module):
         if self._embedding is None:
             raise RuntimeError("DABN used before bind(task, embedding)")
         gamma, beta = self.affine(self._embedding)
-        if self.training or self.adapt:
+        if (self.training and not self.frozen_statistics) or self.adapt:
             return self._batch_stats_forward(x, k, gamma, beta)
         return F.batch_norm(x, self.running_mean[k], self.running_var[k], gamma, beta,
                             False, 0.0, self.eps)

@@ -124,6 +124,8 @@ def example_inputs(cfg, seed: int = 0):
 def export_onnx(model: OmniAdaptPolicy, path: str, spatial_attention: bool = False,
                 plain_bn_task: int = None, extra_metadata: dict = None) -> onnx.ModelProto:
     """Writes ``path`` and returns the checked ModelProto."""
+    if spatial_attention and model.cbam.spatial is None:
+        raise ValueError(f"attention {model.cfg.attention!r} has no spatial gate: export without --spatial-attention")
     m = export_ready_copy(model, plain_bn_task)
     images, qpos = example_inputs(m.cfg)
     outputs = ["actions"] + (["spatial_attention"] if spatial_attention else [])

@@ -24,3 +24,12 @@ def chunk_loss(pred: torch.Tensor, target: torch.Tensor, is_pad: torch.Tensor = 
     if is_pad is not None:
         per_step = per_step * (~is_pad).to(pred.dtype)
     return per_step.sum(dim=1).mean()
+
+
+def l1_loss(pred: torch.Tensor, target: torch.Tensor, is_pad: torch.Tensor = None) -> torch.Tensor:
+    """ACT's reconstruction loss: mean absolute error over every step and dim, padded steps
+    counted as zero (ACT's own normalization)."""
+    err = (pred - target).abs()
+    if is_pad is not None:
+        err = err * (~is_pad).unsqueeze(-1).to(pred.dtype)
+    return err.mean()

@@ -23,6 +23,7 @@ from .config import IMAGENET_MEAN, IMAGENET_STD, PolicyConfig
 from .dabn import dabn_modules
 from .decoder import build_decoder
 from .position import sine_position_embedding
+from .style_encoder import StyleEncoder, kl_divergence
 
 
 class OmniAdaptPolicy(nn.Module):
@@ -39,7 +40,7 @@ class OmniAdaptPolicy(nn.Module):
         self.backbone = ResNet18Backbone(cfg.num_tasks, cfg.backbone_width, cfg.embedding_dim,
                                          cfg.route_hidden, cfg.bn_eps, cfg.bn_momentum)
         c = self.backbone.out_channels
-        self.cbam = CBAM(c, cfg.cbam_reduction)
+        self.cbam = CBAM(c, cfg.cbam_reduction, gates=cfg.attention)
         self.proj = nn.Conv2d(c, d, kernel_size=1)
         self.register_buffer("pos", sine_position_embedding(d, *cfg.feature_size)[None],
                              persistent=False)
@@ -49,6 +50,13 @@ class OmniAdaptPolicy(nn.Module):
         self.proprio_pos = nn.Parameter(torch.randn(d) * 0.02)
         self.decoder = build_decoder(cfg)
         self.task_index = 0
+        if cfg.norm == "frozen":
+            for m in dabn_modules(self):
+                m.frozen_statistics = True
+            for p in self.backbone.parameters():
+                p.requires_grad_(False)  # ACT's FrozenBatchNorm2d: statistics and affine fixed
+        self.style = StyleEncoder(cfg) if cfg.cvae else None
+        self.latent_proj = nn.Linear(cfg.latent_dim, d) if cfg.cvae else None
 
     # --- task / mode selection ----------------------------------------------------
     def set_task(self, task) -> None:
@@ -75,7 +83,10 @@ class OmniAdaptPolicy(nn.Module):
 
     # --- forward --------------------------------------------------------------------
     def forward(self, images, qpos, task=None, embedding=None, normalized=False,
-                return_attention=False):
+                return_attention=False, target=None, is_pad=None):
+        """target [B, T, A] normalized actions: with the CVAE (cfg.cvae), its posterior's
+        sample decodes and the KL term comes last in the returned tuple; without a target
+        (inference, export) z = 0. Without the CVAE, target is ignored."""
         b, n, _, hi, wi = images.shape
         x = images.reshape(b * n, 3, hi, wi).float() / 255.0
         x = (x - self.image_mean) / self.image_std
@@ -90,9 +101,21 @@ class OmniAdaptPolicy(nn.Module):
         image_tokens = f.permute(0, 1, 3, 2).reshape(b, n * h * w, d)
         s = (qpos - self.state_mean) / self.state_std
         proprio = (self.proprio_mlp(s) + self.proprio_pos).reshape(b, 1, d)
-        actions = self.decoder(torch.cat([proprio, image_tokens], dim=1))
+        tokens = [proprio, image_tokens]
+        kl = None
+        if self.style is not None:
+            z = qpos.new_zeros(b, self.cfg.latent_dim)
+            if target is not None:
+                mu, logvar = self.style(s, target, is_pad)
+                z = mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
+                kl = kl_divergence(mu, logvar)
+            tokens.insert(0, self.latent_proj(z).reshape(b, 1, d))
+        actions = self.decoder(torch.cat(tokens, dim=1))
         if not normalized:
             actions = actions * self.action_std + self.action_mean
+        out = [actions]
         if return_attention:
-            return actions, att.reshape(b, n, h, w)
-        return actions
+            out.append(att.reshape(b, n, h, w) if att is not None else None)
+        if kl is not None:
+            out.append(kl)
+        return out[0] if len(out) == 1 else tuple(out)

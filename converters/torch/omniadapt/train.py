@@ -23,9 +23,9 @@ import torch
 
 from .backbone import load_torchvision_resnet18
 from .checkpoint import save_checkpoint
-from .config import full_config, tiny_config
+from .config import ATTENTIONS, LOSSES, NORMS, full_config, tiny_config
 from .data import EpisodeDataset, episode_paths, normalization_stats, random_shift
-from .loss import chunk_loss
+from .loss import chunk_loss, l1_loss
 from .model import OmniAdaptPolicy
 
 MAX_HELD_OUT_SAMPLES = 256   # per task, evenly spaced over its held-out timesteps
@@ -81,9 +81,15 @@ def batches(tasks, batch_size: int, rng: np.random.Generator):
 
 
 def batch_loss(model, batch, images):
-    pred = model(images, batch["qpos"], task=int(batch["task"][0]), normalized=True)
+    """The config's loss on normalized actions (chunk loss, or ACT's L1), plus ACT's
+    kl_weight * KL for the CVAE."""
+    cfg = model.cfg
     target = (batch["actions"] - model.action_mean) / model.action_std
-    return chunk_loss(pred, target, batch["is_pad"])
+    out = model(images, batch["qpos"], task=int(batch["task"][0]), normalized=True, target=target,
+                is_pad=batch["is_pad"])
+    pred, kl = out if cfg.cvae else (out, None)
+    loss = (chunk_loss if cfg.loss == "chunk" else l1_loss)(pred, target, batch["is_pad"])
+    return loss if kl is None else loss + cfg.kl_weight * kl
 
 
 def held_out_loss(model, tasks, batch_size: int) -> float:
@@ -231,6 +237,13 @@ def main(argv=None):
     ap.add_argument("--config", choices=["tiny", "full"], default="tiny",
                     help="model preset (default tiny)")
     ap.add_argument("--variant", choices=["act", "hit"], default="act", help="head (default act)")
+    ap.add_argument("--attention", choices=ATTENTIONS, default="cbam",
+                    help="CBAM gates: cbam (both), channel (CAM), spatial (SAM), none (default cbam)")
+    ap.add_argument("--norm", choices=NORMS, default="dabn",
+                    help="dabn, or frozen: ACT's FrozenBatchNorm2d (statistics and affine fixed)")
+    ap.add_argument("--cvae", action="store_true", help="ACT's CVAE style encoder (z = 0 at inference)")
+    ap.add_argument("--loss", choices=LOSSES, default="chunk", help="chunk (the paper's) or l1 (ACT's)")
+    ap.add_argument("--kl-weight", type=float, default=10.0, help="ACT's KL weight with --cvae (default 10)")
     ap.add_argument("--cameras", default=None, help="comma-separated camera names (view order)")
     ap.add_argument("--image-size", type=image_size, default=None, metavar="HxW",
                     help="HxW of the episodes' frames, e.g. 240x320")
@@ -265,7 +278,8 @@ def main(argv=None):
         if not sep or not name or not d:
             ap.error(f"--task expects NAME=DIR, got {spec!r}")
         task_dirs[name] = d
-    over = {"variant": args.variant}
+    over = {"variant": args.variant, "attention": args.attention, "norm": args.norm, "cvae": args.cvae,
+            "loss": args.loss, "kl_weight": args.kl_weight}
     if args.cameras:
         over["camera_names"] = args.cameras.split(",")
     if args.image_size:

@@ -20,13 +20,18 @@ class MultiHeadAttention(nn.Module):
         b, n = x.shape[0], x.shape[1]
         return x.reshape(b, n, self.nhead, self.head_dim).transpose(1, 2)
 
-    def forward(self, query, key, value):
-        """query [B, Lq, d], key/value [B, Lk, d] -> [B, Lq, d] (no mask)."""
+    def forward(self, query, key, value, key_padding_mask=None):
+        """query [B, Lq, d], key/value [B, Lk, d] -> [B, Lq, d]. key_padding_mask [B, Lk]
+        (True: not attended to) is for training only (ACT's style encoder); the exported
+        policy has none."""
         b, lq = query.shape[0], query.shape[1]
         q = self._heads(self.q_proj(query)) * (self.head_dim ** -0.5)
         k = self._heads(self.k_proj(key))
         v = self._heads(self.v_proj(value))
-        attn = self.dropout(torch.softmax(q @ k.transpose(-1, -2), dim=-1))
+        scores = q @ k.transpose(-1, -2)
+        if key_padding_mask is not None:
+            scores = scores.masked_fill(key_padding_mask[:, None, None, :], float("-inf"))
+        attn = self.dropout(torch.softmax(scores, dim=-1))
         out = (attn @ v).transpose(1, 2).reshape(b, lq, self.nhead * self.head_dim)
         return self.out_proj(out)
 
@@ -52,9 +57,9 @@ class EncoderLayer(nn.Module):
         self.ffn = FeedForward(d_model, dim_ff, dropout)
         self.drop = nn.Dropout(dropout)
 
-    def forward(self, x):
+    def forward(self, x, key_padding_mask=None):
         h = self.norm1(x)
-        x = x + self.drop(self.self_attn(h, h, h))
+        x = x + self.drop(self.self_attn(h, h, h, key_padding_mask))
         return x + self.drop(self.ffn(self.norm2(x)))
 
 

@@ -1,0 +1,269 @@
+#!/usr/bin/python3
+"""The paper's experiments in simulation: OminiAdapt against ACT and HIT, and the mask,
+attention and DABN ablations, every row trained on the same demonstrations with the same
+steps and seed, and evaluated with `omni-robot eval` on the same held-out seeds in the four
+scene variants. Run through scripts/experiments.sh (which builds first).
+
+  scripts/experiments.sh [--quick] [--table methods|masks|attention|dabn|all] [--row NAME]...
+                         [--conditions train,new_scene,...] [--output-dir DIR]
+
+Writes OUT/results.json (every cell: trials, target, pick, success with 95% Wilson
+intervals, the eval.json it came from, the model and its training time; merged across runs,
+so tables can run one at a time), OUT/results.md (the paper's tables with its numbers
+beside ours) and OUT/success.png (success per row and condition).
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+PYTHON = "/usr/bin/python3"
+CONFIGS = os.path.join(ROOT, "apps", "robot", "configs")
+CONDITIONS = {"train": "sim.yaml", "new_scene": "sim_new_scene.yaml",
+              "obstruction": "sim_obstruction.yaml", "dynamic": "sim_dynamic.yaml"}
+
+# A row: what it trains (omniadapt.train flags), the masking its demonstrations and eval use,
+# extra eval settings, and the tables it belongs to.
+OMNIADAPT = {"mask": "background", "train": [], "tables": ["methods", "masks", "attention", "dabn"]}
+ROWS = {
+    "ominiadapt": OMNIADAPT,
+    "act": {"mask": "none", "train": ["--attention", "none", "--norm", "frozen", "--cvae", "--loss", "l1"],
+            "tables": ["methods"]},
+    "hit": {"mask": "none", "train": ["--variant", "hit", "--attention", "none", "--norm", "frozen"],
+            "tables": ["methods"]},
+    "mask_apple": {"mask": "object", "train": [], "tables": ["masks"]},
+    "mask_hand": {"mask": "hand", "train": [], "tables": ["masks"]},
+    "mask_none": {"mask": "none", "train": [], "tables": ["masks"]},
+    "no_cam": {"mask": "background", "train": ["--attention", "spatial"], "tables": ["attention"]},
+    "no_sam": {"mask": "background", "train": ["--attention", "channel"], "tables": ["attention"]},
+    "no_cbam": {"mask": "background", "train": ["--attention", "none"], "tables": ["attention"]},
+    "no_dabn": {"mask": "background", "train": ["--norm", "frozen"], "tables": ["dabn"]},
+    # The OminiAdapt model itself, its DABN statistics updated online during each trial.
+    "dabn_adapt": {"same_model_as": "ominiadapt", "mask": "background", "train": [], "eval": ["--dabn", "adapt"],
+                   "tables": ["dabn"]},
+}
+
+# The paper's numbers (percent; ../shared/seed/ominiadapt-paper.tex), for the comparison.
+PAPER = {
+    "methods": {"ominiadapt": {"train": 90}, "act": {"train": 35}, "hit": {"train": 35}},
+    "masks": {"mask_apple": {"target": 70, "pick": 70, "train": 60}, "mask_hand": {"target": 90, "pick": 70, "train": 70},
+              "ominiadapt": {"target": 90, "pick": 80, "train": 80}},
+    "attention": {"no_cam": {"train": 60, "obstruction": 40, "new_scene": 40, "dynamic": 30},
+                  "no_sam": {"train": 40, "obstruction": 40, "new_scene": 30, "dynamic": 40},
+                  "no_cbam": {"train": 40, "obstruction": 10, "new_scene": 10, "dynamic": 20},
+                  "ominiadapt": {"train": 90, "obstruction": 70, "new_scene": 70, "dynamic": 90}},
+    "dabn": {"no_dabn": {"train": 90, "obstruction": 70, "new_scene": 70, "dynamic": 70},
+             "ominiadapt": {"train": 90, "obstruction": 70, "new_scene": 70, "dynamic": 90}},
+}
+TABLE_TITLES = {"methods": "Methods (the paper's Table: picking apples)",
+                "masks": "Mask ablation", "attention": "Attention ablation", "dabn": "DABN ablation"}
+
+
+def wilson(k, n, z=1.96):
+    """The 95% Wilson interval of k successes in n trials (as omni-robot eval prints it)."""
+    if n == 0:
+        return [0.0, 1.0]
+    p, z2 = k / n, z * z / n
+    centre, half = (p + z2 / 2) / (1 + z2), z * math.sqrt(p * (1 - p) / n + z2 / (4 * n)) / (1 + z2)
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
+def log(msg):
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def run(cmd, **kw):
+    subprocess.run(cmd, check=True, **kw)
+
+
+class Experiments:
+    def __init__(self, args):
+        self.args = args
+        self.out = os.path.abspath(args.output_dir)
+        self.bin = os.path.abspath(args.bin)
+        os.makedirs(self.out, exist_ok=True)
+        self.results_path = os.path.join(self.out, "results.json")
+        self.results = {"rows": {}}
+        if os.path.exists(self.results_path):
+            with open(self.results_path) as f:
+                self.results = json.load(f)
+
+    def save(self):
+        tmp = self.results_path + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(self.results, f, indent=2, sort_keys=True)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.results_path)
+
+    def demos(self, mask):
+        """The demonstrations with `mask` applied to the stored frames: the same episodes
+        (worlds and expert trajectories) for every masking mode."""
+        d = os.path.join(self.out, "demos", f"{self.args.episodes}_{mask}")
+        if len([f for f in os.listdir(d) if f.endswith(".hdf5")] if os.path.isdir(d) else []) != self.args.episodes:
+            log(f"recording {self.args.episodes} demonstrations, masking {mask}")
+            run([os.path.join(self.bin, "omni-robot"), "record", "--config", os.path.join(CONFIGS, "sim.yaml"),
+                 "--set", "loop.clock=simulated", "--set", f"record.episodes={self.args.episodes}",
+                 "--set", f"masking.mode={mask}", "--output-dir", d, "--quiet"])
+        return d
+
+    def model(self, name, row):
+        """Trains, exports and converts a row's policy (once; kept in OUT/models)."""
+        source = row.get("same_model_as", name)
+        spec = ROWS[source]
+        path = os.path.join(self.out, "models", f"{source}_{self.args.episodes}demos_{self.args.steps}steps.omni")
+        meta = path + ".json"
+        if not os.path.exists(path):
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            demos = self.demos(spec["mask"])
+            log(f"training {source} ({' '.join(spec['train']) or 'the defaults'}), {self.args.steps} steps")
+            ckpt, onnx = path[:-5] + ".pt", path[:-5] + ".onnx"
+            start = time.monotonic()
+            run([PYTHON, "-m", "omniadapt.train", "--task", f"pick={demos}", "--config", "tiny",
+                 "--cameras", "cam_high,cam_chest,cam_wrist", "--image-size", "120x160", "--chunk-size", "20",
+                 "--steps", str(self.args.steps), "--batch-size", "16", "--lr", "1e-3", "--seed", "0",
+                 "--out", ckpt, *spec["train"]], cwd=os.path.join(ROOT, "converters", "torch"))
+            seconds = time.monotonic() - start
+            sam = "--attention" not in spec["train"] or spec["train"][spec["train"].index("--attention") + 1] in ("cbam", "spatial")
+            run([PYTHON, "-m", "omniadapt.export", ckpt, onnx] + (["--spatial-attention"] if sam else []),
+                cwd=os.path.join(ROOT, "converters", "torch"), stdout=subprocess.DEVNULL)
+            run([os.path.join(self.bin, "omni-convert"), onnx, "-o", path + ".tmp"], stdout=subprocess.DEVNULL)
+            os.replace(path + ".tmp", path)
+            with open(meta, "w") as f:
+                json.dump({"train_seconds": seconds, "steps": self.args.steps, "flags": spec["train"]}, f)
+        with open(meta) as f:
+            return path, json.load(f)
+
+    def evaluate(self, name, row, condition, trials):
+        model, meta = self.model(name, row)
+        out = os.path.join(self.out, "eval", name, condition)
+        run([os.path.join(self.bin, "omni-robot"), "eval", "--config", os.path.join(CONFIGS, CONDITIONS[condition]),
+             "--set", f"policy.model={model}", "--set", f"masking.mode={row['mask']}", "--trials", str(trials),
+             "--seed", "1000", "--set", "eval.video_trials=1", "--output-dir", out, "--quiet", *row.get("eval", [])])
+        with open(os.path.join(out, "eval.json")) as f:
+            e = json.load(f)
+        cell = {k: e[k] for k in ("trials", "target", "pick", "success", "seeds")}
+        cell.update({f"{k}_interval": wilson(e[k], e["trials"]) for k in ("target", "pick", "success")})
+        cell["eval_json"] = os.path.join(out, "eval.json")
+        entry = self.results["rows"].setdefault(name, {"cells": {}})
+        entry.update({"model": model, "train_seconds": meta["train_seconds"], "steps": meta["steps"],
+                      "train_flags": meta["flags"], "mask": row["mask"], "eval_flags": row.get("eval", []),
+                      "tables": row["tables"]})
+        entry["cells"][condition] = cell
+        self.save()
+        log(f"{name} in {condition}: success {e['success']}/{e['trials']}")
+
+    def rows_to_run(self):
+        if self.args.row:
+            return self.args.row
+        tables = set(TABLE_TITLES) if self.args.table == "all" else {self.args.table}
+        return [n for n, r in ROWS.items() if tables & set(r["tables"])]
+
+    def trials_for(self, row):
+        if self.args.trials:
+            return self.args.trials
+        return 20 if "methods" in row["tables"] else 10
+
+
+def percent(cell, key):
+    if not cell:
+        return "-"
+    lo, hi = cell[f"{key}_interval"]
+    return f"{cell[key]}/{cell['trials']} ({100 * cell[key] / cell['trials']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}])"
+
+
+def markdown(results, meta):
+    rows = results["rows"]
+    lines = [f"# OminiAdapt experiments in simulation", "", meta, "",
+             "Each cell: successes/trials (percent, 95% Wilson interval); the paper's number beside it. "
+             "Every row trained on the same demonstrations with the same steps and seed; every cell on "
+             "the same held-out seeds (1000 ...).", ""]
+    for table, title in TABLE_TITLES.items():
+        names = [n for n, r in rows.items() if table in r.get("tables", [])]
+        if not names:
+            continue
+        lines += [f"## {title}", "", "| row | " + " | ".join(f"{c} success | paper" for c in CONDITIONS)
+                  + " | train target | train pick | training s |",
+                  "|---" * (2 + 2 * len(CONDITIONS) + 2) + "|"]
+        for n in names:
+            r, paper = rows[n], PAPER.get(table, {}).get(n, {})
+            cells = [f"{percent(r['cells'].get(c), 'success')} | {paper.get(c, '-')}" for c in CONDITIONS]
+            train = r["cells"].get("train")
+            lines.append(f"| {n} | " + " | ".join(cells) + f" | {percent(train, 'target')} | {percent(train, 'pick')}"
+                         f" | {r['train_seconds']:.0f} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def chart(results, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(results["rows"])
+    fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(names)), 4))
+    width = 0.8 / len(CONDITIONS)
+    for i, c in enumerate(CONDITIONS):
+        vals = []
+        for n in names:
+            cell = results["rows"][n]["cells"].get(c)
+            vals.append(100 * cell["success"] / cell["trials"] if cell else 0)
+        ax.bar([x + i * width for x in range(len(names))], vals, width, label=c)
+    ax.set_xticks([x + 0.4 - width / 2 for x in range(len(names))])
+    ax.set_xticklabels(names, rotation=30, ha="right")
+    ax.set_ylabel("success %")
+    ax.set_ylim(0, 100)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path + ".tmp.png", dpi=100)
+    os.replace(path + ".tmp.png", path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="10 demos, 300 steps, 2 trials per cell (the whole pipeline, fast)")
+    ap.add_argument("--table", choices=list(TABLE_TITLES) + ["all"], default="all", help="run one table's rows")
+    ap.add_argument("--row", action="append", choices=list(ROWS), help="run these rows only (repeatable)")
+    ap.add_argument("--conditions", default=",".join(CONDITIONS), help="comma-separated scene conditions")
+    ap.add_argument("--episodes", type=int, default=None, help="demonstrations (default 50, quick 10)")
+    ap.add_argument("--steps", type=int, default=None, help="training steps per row (default 3000, quick 300)")
+    ap.add_argument("--trials", type=int, default=None, help="trials per cell (default 20 methods / 10 ablations, quick 2)")
+    ap.add_argument("--output-dir", default=os.path.join(ROOT, "build", "experiments"))
+    ap.add_argument("--bin", default=os.path.join(ROOT, os.environ.get("OMNI_BUILD_DIR", "build"), "bin"),
+                    help="where omni-robot and omni-convert are (default build/bin)")
+    args = ap.parse_args(argv)
+    args.episodes = args.episodes or (10 if args.quick else 50)
+    args.steps = args.steps or (300 if args.quick else 3000)
+    args.trials = args.trials or (2 if args.quick else None)
+    conditions = args.conditions.split(",")
+    bad = [c for c in conditions if c not in CONDITIONS]
+    if bad:
+        ap.error(f"unknown condition(s) {bad}; known: {list(CONDITIONS)}")
+
+    ex = Experiments(args)
+    start = time.monotonic()
+    for name in ex.rows_to_run():
+        for c in conditions:
+            ex.evaluate(name, ROWS[name], c, ex.trials_for(ROWS[name]))
+    seconds = time.monotonic() - start
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    meta = (f"{time.strftime('%Y-%m-%d')}, commit {commit}, `scripts/experiments.sh {' '.join(argv or sys.argv[1:])}`: "
+            f"{args.episodes} demonstrations, {args.steps} training steps per row; this run took {seconds / 60:.1f} min.")
+    ex.results["last_run"] = {"date": time.strftime("%Y-%m-%d %H:%M"), "commit": commit, "seconds": seconds,
+                              "episodes": args.episodes, "steps": args.steps, "argv": argv or sys.argv[1:]}
+    ex.save()
+    md = os.path.join(ex.out, "results.md")
+    with open(md + ".tmp", "w") as f:
+        f.write(markdown(ex.results, meta))
+    os.replace(md + ".tmp", md)
+    chart(ex.results, os.path.join(ex.out, "success.png"))
+    log(f"done in {seconds / 60:.1f} min: {ex.results_path}, {md}, {os.path.join(ex.out, 'success.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -176,8 +176,12 @@ TEST(SyntheticScene, APushMovesTheObjectOnceAndTheExpertStillPicksIt) {
   for (int tick = 0; tick < 200 && cv::norm(still.object_position() - start) < 1e-9; ++tick) reach.advance(1);
   EXPECT_NEAR(cv::norm(still.object_position() - start), 0.04, 1e-9) << "pushed by the configured distance";
   const cv::Vec3d pushed = still.object_position();
-  for (int tick = 0; tick < 10 && !still.object_held(); ++tick) reach.advance(1);
-  if (!still.object_held()) EXPECT_EQ(still.object_position(), pushed) << "pushed once only";
+  for (int tick = 0; tick < 10 && !still.object_held(); ++tick) {
+    reach.advance(1);
+    if (!still.object_held()) {
+      EXPECT_EQ(still.object_position(), pushed) << "pushed once only";
+    }
+  }
 }
 
 TEST(SyntheticScene, GroundTruthMasksMatchTheDrawnColours) {

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the whole test suite with ctest; then cross-builds
-# the runtime, kernels and their tests for aarch64 and runs them under qemu-aarch64.
+# Installs what is missing, builds, and runs the whole test suite with ctest, then again built
+# with AddressSanitizer + UndefinedBehaviorSanitizer; then cross-builds the runtime, kernels
+# and their tests for aarch64 and runs them under qemu-aarch64.
 #   ./scripts/test.sh               # everything
 #   ./scripts/test.sh -R Conv       # extra arguments go to both ctest runs
 #   OMNI_SKIP_AARCH64=1 ./scripts/test.sh
+#   OMNI_SKIP_SANITIZERS=1 ./scripts/test.sh   # no AddressSanitizer + UBSan build and run
 #   OMNI_SLOW_TESTS=1 ./scripts/test.sh   # also the tests labelled slow (480x640 parity, ~12 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,6 +15,20 @@ echo "== x86-64 tests"
 SLOW=(-LE slow)
 [ "${OMNI_SLOW_TESTS:-0}" = 1 ] && SLOW=()
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${SLOW[@]}" "$@"
+
+if [ "${OMNI_SKIP_SANITIZERS:-0}" != 1 ]; then
+  echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the suite built and run under them"
+  # (Without the allocation-counting tests, whose malloc hooks clash with the sanitizer
+  # runtime, and the full-size parity run, which the golden parity cases cover at small size.)
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOMNI_SANITIZE=address,undefined \
+    -DOMNI_BUILD_BENCH=OFF > /dev/null
+  cmake --build build-asan -j "$(nproc)"
+  # Slow unwinding on malloc: the third-party leaks suppressed in tests/sanitizers/lsan.supp
+  # come through libraries built without frame pointers.
+  ASAN_OPTIONS=fast_unwind_on_malloc=0 LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp" \
+    UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE slow -E '^parity[.]full_size' "$@"
+fi
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
   echo "== aarch64 cross build (NEON), tests under qemu-aarch64"

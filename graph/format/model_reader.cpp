@@ -16,6 +16,17 @@ namespace omni::graph {
 
 namespace {
 
+// A vector's elements, copied out byte for byte. The verifier checks that a vector lies in the
+// buffer and that its length is 4-byte aligned, not that 8-byte elements are 8-byte aligned: a
+// hostile file can place an int64 or double vector at 4 mod 8, and reading that through typed
+// pointers (the vector's iterator) is undefined behaviour. (Little-endian hosts, as flatbuffers'.)
+template <typename T>
+std::vector<T> copy_out(const flatbuffers::Vector<T>& v) {
+  std::vector<T> out(v.size());
+  if (!out.empty()) std::memcpy(out.data(), v.Data(), out.size() * sizeof(T));
+  return out;
+}
+
 constexpr size_t kMaxRank = 16;
 
 class Reader {
@@ -70,7 +81,7 @@ class Reader {
     Shape shape;
     if (!dims) return shape;
     check(dims->size() <= kMaxRank, where + ": rank " + std::to_string(dims->size()) + " is above " + std::to_string(kMaxRank));
-    shape.assign(dims->begin(), dims->end());
+    shape = copy_out(*dims);
     try {
       numel(shape);
     } catch (const Error& e) {
@@ -114,8 +125,8 @@ class Reader {
       case fb::AttrType::Int: return a.i();
       case fb::AttrType::Float: return a.f();
       case fb::AttrType::String: need(a.s()); return a.s()->str();
-      case fb::AttrType::Ints: need(a.ints()); return std::vector<int64_t>(a.ints()->begin(), a.ints()->end());
-      case fb::AttrType::Floats: need(a.floats()); return std::vector<float>(a.floats()->begin(), a.floats()->end());
+      case fb::AttrType::Ints: need(a.ints()); return copy_out(*a.ints());
+      case fb::AttrType::Floats: need(a.floats()); return copy_out(*a.floats());
       case fb::AttrType::Strings: {
         need(a.strings());
         std::vector<std::string> out;
@@ -142,8 +153,8 @@ class Reader {
       case fb::MetaType::Int: return m.i();
       case fb::MetaType::Float: return m.f();
       case fb::MetaType::String: need(m.s()); return m.s()->str();
-      case fb::MetaType::Ints: need(m.ints()); return std::vector<int64_t>(m.ints()->begin(), m.ints()->end());
-      case fb::MetaType::Floats: need(m.floats()); return std::vector<double>(m.floats()->begin(), m.floats()->end());
+      case fb::MetaType::Ints: need(m.ints()); return copy_out(*m.ints());
+      case fb::MetaType::Floats: need(m.floats()); return copy_out(*m.floats());
       case fb::MetaType::Strings: {
         need(m.strings());
         std::vector<std::string> out;

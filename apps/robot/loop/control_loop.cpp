@@ -13,6 +13,11 @@ double rate_key(const Params& rates, std::string_view key, double fallback) {
   return hz;
 }
 
+LoopDevices checked(LoopDevices devices) {
+  check(devices.actor && devices.robot, "control loop: an action stage and a robot are needed");
+  return devices;
+}
+
 // Clamps q into the joint ranges; true when a value moved.
 bool clamp_to(const JointLimits& limits, std::span<double> q) {
   bool clamped = false;
@@ -59,7 +64,7 @@ LoopSettings LoopSettings::from_config(const Params& rates, const Params& smooth
 ControlLoop::ControlLoop(const LoopSettings& settings, LoopDevices devices, Clock& clock, const Clock& stopwatch,
                          StateMailbox& robot_state, std::size_t metrics_capacity)
     : settings_(settings),
-      devices_(std::move(devices)),
+      devices_(checked(std::move(devices))),
       clock_(clock),
       stopwatch_(stopwatch),
       robot_state_(robot_state),

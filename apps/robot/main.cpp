@@ -72,9 +72,11 @@ constexpr const char* kEvalHelp = R"(usage: omni-robot eval --config FILE [--tri
                        [--dabn freeze|adapt] [--set KEY=VALUE]... [--quiet]
 
 Runs N closed-loop trials of the policy on the simulated robot in the synthetic scene (the
-config's scene section; its variants: apps/robot/configs/scenes/), each in a new world
-(seeds S, S+1, ...), on the simulated clock with the stages `run` uses: capture, masking,
-policy, ensembling, limits, safety. A trial ends at success (the apple held 5 cm above the
+config's scene section: apps/robot/configs/sim.yaml is the training distribution,
+sim_new_scene.yaml, sim_obstruction.yaml and sim_dynamic.yaml the paper's test conditions),
+each in a new world (seeds S, S+1, ...), on the simulated clock with the stages `run` uses:
+capture, masking, policy, ensembling, limits, safety (--set eval.actor=expert: the scripted
+expert instead of the policy). A trial ends at success (the apple held 5 cm above the
 table for 1 s) or at its time limit. Prints the target / pick / success table with 95%
 Wilson intervals and writes eval.json, trials.png (every trial's end frame) and
 annotated.avi (the first trials) into the output dir. Same config, model and seed: same

@@ -15,7 +15,6 @@ beside ours) and OUT/success.png (success per row and condition).
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -62,15 +61,6 @@ PAPER = {
 }
 TABLE_TITLES = {"methods": "Methods (the paper's Table: picking apples)",
                 "masks": "Mask ablation", "attention": "Attention ablation", "dabn": "DABN ablation"}
-
-
-def wilson(k, n, z=1.96):
-    """The 95% Wilson interval of k successes in n trials (as omni-robot eval prints it)."""
-    if n == 0:
-        return [0.0, 1.0]
-    p, z2 = k / n, z * z / n
-    centre, half = (p + z2 / 2) / (1 + z2), z * math.sqrt(p * (1 - p) / n + z2 / (4 * n)) / (1 + z2)
-    return [max(0.0, centre - half), min(1.0, centre + half)]
 
 
 def log(msg):
@@ -147,8 +137,8 @@ class Experiments:
              "--seed", "1000", "--set", "eval.video_trials=1", "--output-dir", out, "--quiet", *row.get("eval", [])])
         with open(os.path.join(out, "eval.json")) as f:
             e = json.load(f)
-        cell = {k: e[k] for k in ("trials", "target", "pick", "success", "seeds")}
-        cell.update({f"{k}_interval": wilson(e[k], e["trials"]) for k in ("target", "pick", "success")})
+        keys = ("trials", "seeds") + tuple(f"{k}{s}" for k in ("target", "pick", "success") for s in ("", "_interval"))
+        cell = {k: e[k] for k in keys}
         cell["eval_json"] = os.path.join(out, "eval.json")
         entry = self.results["rows"].setdefault(name, {"cells": {}})
         entry.update({"model": model, "train_seconds": meta["train_seconds"], "steps": meta["steps"],

@@ -51,6 +51,8 @@ TEST(EvalMode, WritesEveryTrialAndRepeatsOnTheSameSeeds) {
     successes += trial["success"].get<bool>() ? 1 : 0;
   }
   EXPECT_EQ(a["success"], successes);
+  ASSERT_EQ(a["success_interval"].size(), 2u);  // 95% Wilson, [low, high]
+  EXPECT_LE(a["success_interval"][0].get<double>(), a["success_interval"][1].get<double>());
   EXPECT_TRUE(std::filesystem::exists(dir / "a" / "trials.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "a" / "annotated.avi"));
 

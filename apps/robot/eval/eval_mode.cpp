@@ -173,9 +173,13 @@ nlohmann::json results_json(const std::vector<TrialResult>& results) {
   };
   nlohmann::json json;
   json["trials"] = results.size();
-  json["target"] = count(&TrialOutcome::target);
-  json["pick"] = count(&TrialOutcome::pick);
-  json["success"] = count(&TrialOutcome::success);
+  for (const auto& [name, field] : {std::pair{"target", &TrialOutcome::target}, std::pair{"pick", &TrialOutcome::pick},
+                                    std::pair{"success", &TrialOutcome::success}}) {
+    const int k = static_cast<int>(count(field));
+    const auto [lo, hi] = wilson_interval(k, static_cast<int>(results.size()));
+    json[name] = k;
+    json[std::string(name) + "_interval"] = {lo, hi};  // 95% Wilson
+  }
   json["seeds"] = nlohmann::json::array();
   json["per_trial"] = nlohmann::json::array();
   for (const TrialResult& r : results) {

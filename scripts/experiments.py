@@ -1,10 +1,10 @@
 #!/usr/bin/python3
-"""The paper's experiments in simulation: OminiAdapt against ACT and HIT, and the mask,
-attention and DABN ablations, every row trained on the same demonstrations with the same
+"""The paper's experiments in simulation: OminiAdapt against ACT and HIT, the mask,
+attention and DABN ablations, and training on two scenes (testing in a third), every row trained on the same demonstrations with the same
 steps and seed, and evaluated with `omni-robot eval` on the same held-out seeds in the four
 scene variants. Run through scripts/experiments.sh (which builds first).
 
-  scripts/experiments.sh [--quick] [--table methods|masks|attention|dabn|all] [--row NAME]...
+  scripts/experiments.sh [--quick] [--table methods|masks|attention|dabn|scenes|all] [--row NAME]...
                          [--conditions train,new_scene,...] [--output-dir DIR]
 
 Writes OUT/results.json (every cell: trials, target, pick, success with 95% Wilson
@@ -27,8 +27,10 @@ CONDITIONS = {"train": "sim.yaml", "new_scene": "sim_new_scene.yaml",
               "obstruction": "sim_obstruction.yaml", "dynamic": "sim_dynamic.yaml"}
 
 # A row: what it trains (omniadapt.train flags), the masking its demonstrations and eval use,
-# extra eval settings, and the tables it belongs to.
-OMNIADAPT = {"mask": "background", "train": [], "tables": ["methods", "masks", "attention", "dabn"]}
+# extra eval settings, and the tables it belongs to. Its demonstrations: one task "pick" from
+# sim.yaml unless "tasks" lists (task name, scene config) pairs, the demonstrations split
+# evenly between them, each trained as its own DABN task.
+OMNIADAPT = {"mask": "background", "train": [], "tables": ["methods", "masks", "attention", "dabn", "scenes"]}
 ROWS = {
     "ominiadapt": OMNIADAPT,
     "act": {"mask": "none", "train": ["--attention", "none", "--norm", "frozen", "--cvae", "--loss", "l1"],
@@ -45,6 +47,11 @@ ROWS = {
     # The OminiAdapt model itself, its DABN statistics updated online during each trial.
     "dabn_adapt": {"same_model_as": "ominiadapt", "mask": "background", "train": [], "eval": ["--dabn", "adapt"],
                    "tables": ["dabn"]},
+    # The paper's "25 samples each in Scene 1 and Scene 2, test in Scene 3": the same number of
+    # demonstrations, half from each training scene, as two DABN tasks; evaluated with scene 1's
+    # statistics (new_scene is the third scene).
+    "two_scenes": {"mask": "background", "train": [], "tasks": [("scene1", "sim.yaml"), ("scene2", "sim_scene2.yaml")],
+                   "eval": ["--task", "scene1"], "tables": ["scenes"]},
 }
 
 # The paper's numbers (percent; ../shared/seed/ominiadapt-paper.tex), for the comparison.
@@ -60,7 +67,8 @@ PAPER = {
              "ominiadapt": {"train": 90, "obstruction": 70, "new_scene": 70, "dynamic": 90}},
 }
 TABLE_TITLES = {"methods": "Methods (the paper's Table: picking apples)",
-                "masks": "Mask ablation", "attention": "Attention ablation", "dabn": "DABN ablation"}
+                "masks": "Mask ablation", "attention": "Attention ablation", "dabn": "DABN ablation",
+                "scenes": "Training scenes (one scene, or half the demonstrations in each of two)"}
 
 
 def log(msg):
@@ -91,16 +99,26 @@ class Experiments:
             os.fsync(f.fileno())
         os.replace(tmp, self.results_path)
 
-    def demos(self, mask):
-        """The demonstrations with `mask` applied to the stored frames: the same episodes
-        (worlds and expert trajectories) for every masking mode."""
-        d = os.path.join(self.out, "demos", f"{self.args.episodes}_{mask}")
-        if len([f for f in os.listdir(d) if f.endswith(".hdf5")] if os.path.isdir(d) else []) != self.args.episodes:
-            log(f"recording {self.args.episodes} demonstrations, masking {mask}")
-            run([os.path.join(self.bin, "omni-robot"), "record", "--config", os.path.join(CONFIGS, "sim.yaml"),
-                 "--set", "loop.clock=simulated", "--set", f"record.episodes={self.args.episodes}",
+    def demos(self, mask, config="sim.yaml", episodes=None):
+        """`episodes` demonstrations (default --episodes) in the scene of `config`, with `mask`
+        applied to the stored frames: the same episodes (worlds and expert trajectories) for
+        every masking mode."""
+        episodes = episodes or self.args.episodes
+        scene = os.path.splitext(config)[0]
+        d = os.path.join(self.out, "demos", f"{episodes}_{mask}" + ("" if scene == "sim" else f"_{scene}"))
+        if len([f for f in os.listdir(d) if f.endswith(".hdf5")] if os.path.isdir(d) else []) != episodes:
+            log(f"recording {episodes} demonstrations in {config}, masking {mask}")
+            run([os.path.join(self.bin, "omni-robot"), "record", "--config", os.path.join(CONFIGS, config),
+                 "--set", "loop.clock=simulated", "--set", f"record.episodes={episodes}",
                  "--set", f"masking.mode={mask}", "--output-dir", d, "--quiet"])
         return d
+
+    def task_args(self, spec):
+        """omniadapt.train's --task flags for a row: its scenes share the demonstrations."""
+        tasks = spec.get("tasks", [("pick", "sim.yaml")])
+        share = self.args.episodes // len(tasks)
+        return [a for name, config in tasks
+                for a in ("--task", f"{name}={self.demos(spec['mask'], config, share if len(tasks) > 1 else None)}")]
 
     def model(self, name, row):
         """Trains, exports and converts a row's policy (once; kept in OUT/models)."""
@@ -110,11 +128,11 @@ class Experiments:
         meta = path + ".json"
         if not os.path.exists(path):
             os.makedirs(os.path.dirname(path), exist_ok=True)
-            demos = self.demos(spec["mask"])
+            tasks = self.task_args(spec)
             log(f"training {source} ({' '.join(spec['train']) or 'the defaults'}), {self.args.steps} steps")
             ckpt, onnx = path[:-5] + ".pt", path[:-5] + ".onnx"
             start = time.monotonic()
-            run([PYTHON, "-m", "omniadapt.train", "--task", f"pick={demos}", "--config", "tiny",
+            run([PYTHON, "-m", "omniadapt.train", *tasks, "--config", "tiny",
                  "--cameras", "cam_high,cam_chest,cam_wrist", "--image-size", "120x160", "--chunk-size", "20",
                  "--steps", str(self.args.steps), "--batch-size", "16", "--lr", "1e-3", "--seed", "0",
                  "--out", ckpt, *spec["train"]], cwd=os.path.join(ROOT, "converters", "torch"))

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The paper's experiments in simulation: OminiAdapt against ACT and HIT, the mask, attention
-# and DABN ablations (scripts/experiments.py says what and how). Builds first (setup.sh).
+# The paper's experiments in simulation: OminiAdapt against ACT and HIT, the mask, attention,
+# DABN and training-scene ablations (scripts/experiments.py says what and how). Builds first
+# (setup.sh).
 #   scripts/experiments.sh --quick                 # the whole pipeline, small (under 15 min)
 #   scripts/experiments.sh --table attention       # one table; results.json merges across runs
 #   OMNI_SKIP_SETUP=1 scripts/experiments.sh ...   # use the existing build

@@ -1,10 +1,11 @@
 // Graph -> .omni bytes -> file.
 #include <zlib.h>
 
-#include <cstdio>
-#include <fstream>
+#include <cstring>
+#include <string_view>
 
 #include "model_generated.h"
+#include "omni/durable_file.h"
 #include "omni/error.h"
 #include "omni/graph/model_file.h"
 
@@ -126,21 +127,7 @@ std::vector<std::byte> serialize_model(const Graph& graph) {
 
 void write_model_file(const Graph& graph, const std::string& path) {
   const std::vector<std::byte> bytes = serialize_model(graph);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    check(out.good(), "cannot open '" + tmp + "' for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out.good()) {
-      std::remove(tmp.c_str());
-      throw Error("cannot write '" + tmp + "'");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error("cannot rename '" + tmp + "' to '" + path + "'");
-  }
+  write_file_durably(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace omni::graph

@@ -1,10 +1,10 @@
 #include "omni/npy.h"
 
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 
+#include "omni/durable_file.h"
 #include "omni/error.h"
 #include "omni/graph/shape.h"
 
@@ -127,21 +127,12 @@ void write_npy(const std::string& path, DType dtype, const std::vector<int64_t>&
   header += '\n';
   const size_t bytes = graph::byte_size(shape, dtype);
 
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  check(out.good(), "cannot open '" + tmp + "' for writing");
-  out.write(kMagic, 6);
-  const char version[2] = {1, 0};
-  out.write(version, 2);
-  const char len[2] = {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
-  out.write(len, 2);
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  if (bytes) out.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
-  out.close();
-  if (!out.good() || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error("cannot write '" + path + "'");
-  }
+  std::string file(kMagic, 6);
+  file += {1, 0};  // version 1.0
+  file += {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
+  file += header;
+  if (bytes) file.append(static_cast<const char*>(data), bytes);
+  write_file_durably(path, file);
 }
 
 }  // namespace omni

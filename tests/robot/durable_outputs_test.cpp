@@ -1,6 +1,7 @@
-// The app's outputs are durable: written under PATH.tmp, fsynced, renamed; a write error is
-// reported naming the file (every time it is asked) and no partial file carries the final
-// name. Write errors come from a file-size limit (RLIMIT_FSIZE: a full disk as the writer
+// Every output the tools write is durable: written under PATH.tmp, fsynced, renamed; a write
+// error is reported naming the file (every time it is asked) and no partial file carries the
+// final name. The app's (actions.npy, episodes, JSON, PNG, the video) and the runtime's and
+// converter's (.omni, .npy). Write errors come from a file-size limit (RLIMIT_FSIZE: a full disk as the writer
 // sees it) and from an output folder removed mid-run.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
@@ -9,10 +10,17 @@
 #include <filesystem>
 #include <vector>
 
-#include "core/durable_file.h"
+#include <yaml-cpp/yaml.h>
+
+#include "core/params.h"
 #include "loop/action_log.h"
+#include "omni/durable_file.h"
+#include "omni/graph/model_file.h"
+#include "omni/npy.h"
 #include "record/episode_file.h"
 #include "test_files.h"
+#include "tiny_policy.h"
+#include "viz/annotator.h"
 
 namespace omni::robot {
 namespace {
@@ -109,6 +117,65 @@ TEST(DurableOutputs, AnEpisodeNeverClosedKeepsItsTemporaryName) {
   finished.close();
   EXPECT_TRUE(fs::exists(dir / "episode_1.hdf5"));
   EXPECT_FALSE(fs::exists(dir / "episode_1.hdf5.tmp"));
+}
+
+TEST(DurableOutputs, ModelAndNpyFilesReportAFullDisk) {
+  const fs::path dir = testing::scratch_dir("durable_runtime");
+  const graph::Graph policy = graph::read_model_file(testing::tiny_policy_model());
+  const std::vector<float> values(1000, 1.5f);
+  FileSizeLimit limit(2000);
+  for (const fs::path& path : {dir / "policy.omni", dir / "output.npy"}) {
+    try {
+      if (path.extension() == ".omni") {
+        graph::write_model_file(policy, path.string());
+      } else {
+        write_npy(path.string(), DType::kFloat32, {1000}, values.data());
+      }
+      ADD_FAILURE() << path << ": no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(path));
+    EXPECT_FALSE(fs::exists(path.string() + ".tmp"));
+  }
+}
+
+void add_frames(Annotator& annotator, int frames) {
+  AnnotatedTick tick;
+  tick.views = {cv::Mat(48, 64, CV_8UC3, cv::Scalar(40, 90, 160))};
+  tick.chunk.assign(4 * 13, 0.1f);
+  tick.command.assign(13, 0.2);
+  for (int i = 0; i < frames; ++i) {
+    tick.tick = static_cast<std::uint64_t>(i);
+    annotator.add(tick);
+  }
+}
+
+TEST(DurableOutputs, TheVideoAppearsWholeOrNotAtAll) {
+  const fs::path dir = testing::scratch_dir("durable_video");
+  const Params outputs(YAML::Load("{video: true, snapshot_every: 0}"), "outputs");
+  {
+    Annotator annotator(outputs, dir.string(), {"cam"}, 4, 13);
+    add_frames(annotator, 20);
+    EXPECT_FALSE(fs::exists(dir / "annotated.avi")) << "the final name appears only at finish";
+    EXPECT_EQ(annotator.finish(), std::vector<std::string>{(dir / "annotated.avi").string()});
+    EXPECT_TRUE(fs::exists(dir / "annotated.avi"));
+    EXPECT_FALSE(fs::exists(dir / "annotated.tmp.avi"));
+  }
+  fs::remove(dir / "annotated.avi");
+  Annotator annotator(outputs, dir.string(), {"cam"}, 4, 13);
+  {
+    FileSizeLimit limit(30000);  // a few frames fit, not all, and not the index
+    add_frames(annotator, 40);
+    try {
+      annotator.finish();
+      ADD_FAILURE() << "finish() reported no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("annotated.avi"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "annotated.avi"));
+  EXPECT_FALSE(fs::exists(dir / "annotated.tmp.avi"));
 }
 
 }  // namespace

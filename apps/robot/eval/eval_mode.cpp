@@ -19,7 +19,6 @@
 //
 // Writes eval.json, annotated.avi and trials.png (every trial's end frame, head view, in a
 // grid) into the output dir and prints the success table.
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -28,17 +27,18 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "core/durable_file.h"
 #include "eval/success_judge.h"
 #include "eval/wilson_interval.h"
 #include "loop/annotation_worker.h"
 #include "loop/control_loop.h"
 #include "loop/rig.h"
 #include "modes.h"
+#include "omni/durable_file.h"
 #include "policy/policy.h"
 #include "policy/policy_stage.h"
 #include "teleop/expert_stage.h"
 #include "viz/annotator.h"
+#include "viz/png_file.h"
 
 namespace omni::robot {
 
@@ -283,9 +283,7 @@ int run_eval(const Params& config, const AppOptions& options) {
   json["stopped"] = static_cast<int>(results.size()) < settings.trials;
   const std::string strip = (out / "trials.png").string();
   if (!end_frames.empty()) {
-    std::vector<std::uint8_t> png;
-    check(cv::imencode(".png", grid(end_frames, 10), png), strip + ": cannot encode the picture");
-    write_file_durably(strip, std::string(png.begin(), png.end()));
+    write_png(strip, grid(end_frames, 10));
     json["end_frames"] = strip;
   }
   json["video"] = pictures.empty() ? "" : pictures.front();

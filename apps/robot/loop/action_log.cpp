@@ -1,11 +1,10 @@
 #include "loop/action_log.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 
+#include "omni/durable_file.h"
 #include "omni/error.h"
 
 namespace omni::robot {
@@ -71,14 +70,17 @@ void ActionLog::close() {
   failed(std::fseek(file_, 0, SEEK_SET) != 0);
   write_header();
   failed(write_failed_);
-  failed(std::fflush(file_) != 0);
-  failed(::fsync(::fileno(file_)) != 0);
   failed(std::fclose(file_) != 0);
   file_ = nullptr;
-  if (error == 0 && std::rename(tmp.c_str(), path_.c_str()) != 0) error = errno;
   if (error != 0) {
     std::remove(tmp.c_str());
     error_ = "writing " + path_ + " failed: " + std::strerror(error);
+  } else {
+    try {
+      publish_file_durably(tmp, path_);
+    } catch (const Error& e) {
+      error_ = e.what();
+    }
   }
   check(error_.empty(), error_);
 }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/durable_file.h"
+#include "omni/durable_file.h"
 #include "omni/error.h"
 
 namespace omni::robot {

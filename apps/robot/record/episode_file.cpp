@@ -1,19 +1,17 @@
 #include "record/episode_file.h"
 
-#include <fcntl.h>
 #include <hdf5.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <unistd.h>
-
 #include <array>
-#include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <set>
 #include <utility>
+
+#include "omni/durable_file.h"
 
 namespace omni::robot {
 
@@ -177,15 +175,7 @@ struct EpisodeWriter::Impl {
     file.reset();
     if (status < 0) fail(path, "cannot flush the file" + hdf5_error_detail());
     if (!publish) return;
-    const std::string tmp = path + ".tmp";
-    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
-    const bool synced = fd >= 0 && ::fsync(fd) == 0;
-    if (fd >= 0) ::close(fd);
-    if (!synced || std::rename(tmp.c_str(), path.c_str()) != 0) {
-      const std::string reason = std::strerror(errno);
-      std::remove(tmp.c_str());
-      fail(path, "cannot finish the file (" + reason + ")");
-    }
+    publish_file_durably(path + ".tmp", path);
   }
 };
 

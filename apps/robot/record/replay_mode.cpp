@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "core/config_path.h"
-#include "core/durable_file.h"
+#include "omni/durable_file.h"
 #include "loop/action_log.h"
 #include "loop/control_loop.h"
 #include "loop/temporal_ensembler.h"

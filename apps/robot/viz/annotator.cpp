@@ -1,6 +1,5 @@
 #include "viz/annotator.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -10,7 +9,9 @@
 #include <filesystem>
 #include <limits>
 
+#include "omni/durable_file.h"
 #include "omni/error.h"
+#include "viz/png_file.h"
 
 namespace omni::robot {
 
@@ -52,8 +53,10 @@ struct Annotator::Impl {
   int snapshot_every = 0;
   double video_fps = 30;
   int tile_width = 320, tile_height = 0;  // tile_height from the first frame's aspect
-  cv::VideoWriter writer;
-  std::string video_path;
+  cv::VideoWriter writer;  // writes video_tmp (OpenCV's writer wants the .avi extension)
+  std::string video_path, video_tmp;
+  std::uint64_t video_frames = 0;
+  bool finished = false;
   std::vector<std::string> snapshots;
   std::uint64_t added = 0;
   double plot_low = std::numeric_limits<double>::infinity(), plot_high = -std::numeric_limits<double>::infinity();
@@ -183,7 +186,14 @@ Annotator::Annotator(const Params& outputs, const std::string& output_dir, std::
   check(!ec, output_dir + ": cannot create the output folder (" + ec.message() + ")");
 }
 
-Annotator::~Annotator() { finish(); }
+Annotator::~Annotator() {
+  if (impl_->finished) return;
+  try {
+    finish();
+  } catch (const Error& e) {  // an error path already: the video's own error is secondary
+    std::fprintf(stderr, "omni-robot: %s\n", e.what());
+  }
+}
 
 void Annotator::add(const AnnotatedTick& tick) {
   Impl& a = *impl_;
@@ -195,18 +205,22 @@ void Annotator::add(const AnnotatedTick& tick) {
   if (a.video) {
     if (!a.writer.isOpened() && a.video_path.empty()) {
       a.video_path = (std::filesystem::path(a.output_dir) / "annotated.avi").string();
+      a.video_tmp = (std::filesystem::path(a.output_dir) / "annotated.tmp.avi").string();
       // OpenCV's own MJPEG writer: always built in, no FFmpeg/GStreamer needed.
-      a.writer.open(a.video_path, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), a.video_fps,
-                    a.canvas.size());
+      a.writer.open(a.video_tmp, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                    a.video_fps, a.canvas.size());
       check(a.writer.isOpened(), a.video_path + ": cannot open the MJPG video writer");
     }
-    if (a.writer.isOpened()) a.writer.write(a.canvas);
+    if (a.writer.isOpened()) {
+      a.writer.write(a.canvas);
+      ++a.video_frames;
+    }
   }
   if (a.snapshot_every > 0 && a.added % static_cast<std::uint64_t>(a.snapshot_every) == 0) {
     char name[64];
     std::snprintf(name, sizeof name, "snapshot_%06llu.png", static_cast<unsigned long long>(tick.tick));
     const std::string path = (std::filesystem::path(a.output_dir) / name).string();
-    check(cv::imwrite(path, a.canvas), path + ": cannot write the snapshot");
+    write_png(path, a.canvas);
     a.snapshots.push_back(path);
   }
   ++a.added;
@@ -215,7 +229,22 @@ void Annotator::add(const AnnotatedTick& tick) {
 std::vector<std::string> Annotator::finish() {
   Impl& a = *impl_;
   std::vector<std::string> paths;
-  if (a.writer.isOpened()) a.writer.release();
+  if (!a.finished && a.writer.isOpened()) {
+    a.writer.release();
+    // OpenCV's writer reports no write error (a full disk leaves a cut file): read the index
+    // back, which the writer puts last, and count the frames.
+    cv::VideoCapture written(a.video_tmp, cv::CAP_OPENCV_MJPEG);
+    const bool whole = written.isOpened() &&
+                       written.get(cv::CAP_PROP_FRAME_COUNT) == static_cast<double>(a.video_frames);
+    written.release();
+    if (!whole) {
+      std::remove(a.video_tmp.c_str());
+      a.finished = true;
+      throw Error(a.video_path + ": cannot write the video (the file came out short: disk full?)");
+    }
+    publish_file_durably(a.video_tmp, a.video_path);
+  }
+  a.finished = true;
   if (!a.video_path.empty()) paths.push_back(a.video_path);
   paths.insert(paths.end(), a.snapshots.begin(), a.snapshots.end());
   return paths;
@@ -280,7 +309,7 @@ void write_latency_histogram(const std::string& png_path,
     std::error_code ec;
     std::filesystem::create_directories(parent, ec);
   }
-  check(cv::imwrite(png_path, image), png_path + ": cannot write the latency histogram");
+  write_png(png_path, image);
 }
 
 }  // namespace omni::robot

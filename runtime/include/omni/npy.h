@@ -20,7 +20,7 @@ struct NpyArray {
 NpyArray read_npy(const std::string& path);
 NpyArray parse_npy(const uint8_t* bytes, size_t size);
 
-// Writes atomically (temporary file, then rename).
+// Writes durably (omni/durable_file.h: temporary file, fsync, rename).
 void write_npy(const std::string& path, DType dtype, const std::vector<int64_t>& shape, const void* data);
 
 }  // namespace omni

@@ -23,8 +23,8 @@ inline constexpr size_t kTensorAlignment = 64;
 // The whole file as bytes.
 std::vector<std::byte> serialize_model(const Graph& graph);
 
-// Writes the file atomically (a temporary file renamed into place): on error nothing is
-// left at `path`.
+// Writes the file durably (omni/durable_file.h: PATH.tmp, fsync, rename): on error nothing
+// is left at `path`.
 void write_model_file(const Graph& graph, const std::string& path);
 
 // Parses a model from bytes kept alive by `owner`; constants alias those bytes, so they

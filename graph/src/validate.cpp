@@ -18,7 +18,9 @@ void check_value_id(const Graph& g, ValueId id, const std::string& where) {
 
 void check_attributes(const Node& node, const OpSchema& schema) {
   for (const auto& [key, value] : node.attrs) {
-    auto spec = std::find_if(schema.attrs.begin(), schema.attrs.end(), [&](const AttrSpec& s) { return s.name == key; });
+    // (A named copy of the binding: clang 14 cannot capture a structured binding.)
+    const std::string& name = key;
+    auto spec = std::find_if(schema.attrs.begin(), schema.attrs.end(), [&name](const AttrSpec& s) { return s.name == name; });
     check(spec != schema.attrs.end(), node.label() + ": unknown attribute '" + key + "'");
     check(type_of(value) == spec->type, node.label() + ": attribute '" + key + "' must be of type " +
                                             std::string(attr_type_name(spec->type)) + ", not " +

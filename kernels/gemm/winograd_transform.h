@@ -99,31 +99,30 @@ namespace winograd_detail {
 
 template <int L> struct Lanes {
   typedef float Vec __attribute__((vector_size(L * sizeof(float))));
-  typedef int Mask __attribute__((vector_size(L * sizeof(int))));
   static Vec load(const float* p) {
     Vec v;
     std::memcpy(&v, p, sizeof v);
     return v;
   }
   static void store(float* p, Vec v) { std::memcpy(p, &v, sizeof v); }
-  template <class F, int... I> static constexpr Mask mask(F f, std::integer_sequence<int, I...>) {
-    return Mask{f(I)...};
+  // Lane i of the result is lane f(i) of the concatenation (a, b); f is constexpr, so this is
+  // one shuffle instruction (GCC >= 12 and clang both have __builtin_shufflevector).
+  template <class F, int... I> static OMNI_WINO_INLINE Vec shuffle(Vec a, Vec b, F, std::integer_sequence<int, I...>) {
+    return __builtin_shufflevector(a, b, F{}(I)...);
   }
-  template <class F> static constexpr Mask mask(F f) { return mask(f, std::make_integer_sequence<int, L>{}); }
+  template <class F> static OMNI_WINO_INLINE Vec shuffle(Vec a, Vec b, F f) {
+    return shuffle(a, b, f, std::make_integer_sequence<int, L>{});
+  }
   // Lanes of the concatenation (a, b): even ones, odd ones; a and b interleaved (first and
   // second half); shifted down by one with b[extra] last.
-  static OMNI_WINO_INLINE Vec evens(Vec a, Vec b) { return __builtin_shuffle(a, b, mask([](int i) { return 2 * i; })); }
-  static OMNI_WINO_INLINE Vec odds(Vec a, Vec b) {
-    return __builtin_shuffle(a, b, mask([](int i) { return 2 * i + 1; }));
-  }
-  static OMNI_WINO_INLINE Vec zip_lo(Vec a, Vec b) {
-    return __builtin_shuffle(a, b, mask([](int i) { return i / 2 + (i % 2) * L; }));
-  }
+  static OMNI_WINO_INLINE Vec evens(Vec a, Vec b) { return shuffle(a, b, [](int i) { return 2 * i; }); }
+  static OMNI_WINO_INLINE Vec odds(Vec a, Vec b) { return shuffle(a, b, [](int i) { return 2 * i + 1; }); }
+  static OMNI_WINO_INLINE Vec zip_lo(Vec a, Vec b) { return shuffle(a, b, [](int i) { return i / 2 + (i % 2) * L; }); }
   static OMNI_WINO_INLINE Vec zip_hi(Vec a, Vec b) {
-    return __builtin_shuffle(a, b, mask([](int i) { return L / 2 + i / 2 + (i % 2) * L; }));
+    return shuffle(a, b, [](int i) { return L / 2 + i / 2 + (i % 2) * L; });
   }
   template <int kExtra> static OMNI_WINO_INLINE Vec shift_in(Vec a, Vec b) {
-    return __builtin_shuffle(a, b, mask([](int i) { return i < L - 1 ? i + 1 : L + kExtra; }));
+    return shuffle(a, b, [](int i) { return i < L - 1 ? i + 1 : L + kExtra; });
   }
 };
 

@@ -24,6 +24,15 @@ if(OMNI_SANITIZE)
   add_compile_options(-fsanitize=${OMNI_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${OMNI_SANITIZE})
 endif()
+# A fuzzing build (scripts/fuzz.sh makes one, with OMNI_SANITIZE=address,undefined): clang's
+# coverage instrumentation everywhere and the fuzz targets (tests/fuzz) linked with libFuzzer.
+option(OMNI_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang)" OFF)
+if(OMNI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "OMNI_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Op schemas and kernels are declared with designated initializers that rely on member
 # defaults; GCC 12 would warn about every omitted member.
@@ -61,6 +70,8 @@ endif()
 if(OMNI_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(OMNI_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(OMNI_BUILD_BENCH)

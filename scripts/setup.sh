@@ -13,6 +13,8 @@ PACKAGES=(
   nlohmann-json3-dev
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib
+  # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, clang's OpenMP
+  clang libclang-rt-14-dev libomp-dev
 )
 
 # The aarch64 (Jetson) cross build: cross compiler, qemu to run its tests, arm64 libraries.

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite with ctest, then again built
-# with AddressSanitizer + UndefinedBehaviorSanitizer; then cross-builds the runtime, kernels
-# and their tests for aarch64 and runs them under qemu-aarch64.
+# with AddressSanitizer + UndefinedBehaviorSanitizer; fuzzes every libFuzzer target for a
+# bounded time (scripts/fuzz.sh); then cross-builds the runtime, kernels and their tests for
+# aarch64 and runs them under qemu-aarch64.
 #   ./scripts/test.sh               # everything
 #   ./scripts/test.sh -R Conv       # extra arguments go to both ctest runs
 #   OMNI_SKIP_AARCH64=1 ./scripts/test.sh
 #   OMNI_SKIP_SANITIZERS=1 ./scripts/test.sh   # no AddressSanitizer + UBSan build and run
+#   OMNI_FUZZ_SECONDS=30 ./scripts/test.sh     # libFuzzer time per fuzz target (0: no fuzzing)
 #   OMNI_SLOW_TESTS=1 ./scripts/test.sh   # also the tests labelled slow (480x640 parity, ~12 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,6 +30,11 @@ if [ "${OMNI_SKIP_SANITIZERS:-0}" != 1 ]; then
   ASAN_OPTIONS=fast_unwind_on_malloc=0 LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp" \
     UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE slow -E '^parity[.]full_size' "$@"
+fi
+
+if [ "${OMNI_FUZZ_SECONDS:-30}" != 0 ]; then
+  echo "== libFuzzer: every fuzz target for ${OMNI_FUZZ_SECONDS:-30} s (scripts/fuzz.sh)"
+  ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
 fi
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then

@@ -123,3 +123,6 @@ if(NOT CMAKE_CROSSCOMPILING)
            COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/torch -t ${CMAKE_CURRENT_SOURCE_DIR}/torch)
   set_tests_properties(torch.reference_policy PROPERTIES LABELS python TIMEOUT 900)
 endif()
+
+# The fuzz targets' seed corpora and regressions, replayed (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

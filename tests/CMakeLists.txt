@@ -107,6 +107,14 @@ if(TARGET omni-robot AND TARGET omni-convert)
                    ${PROJECT_SOURCE_DIR}/scripts/experiments.py $<TARGET_FILE_DIR:omni-robot>)
   set_tests_properties(cli.experiments_smoke PROPERTIES LABELS cli)
 endif()
+# One minute of scripts/soak.py: the app against the fake devices, a fault every 8 s, each
+# must end in a recovery (the 30-minute run is scripts/soak.sh, by hand).
+if(TARGET omni-robot AND TARGET omni-fake-devices)
+  add_test(NAME cli.soak_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/soak.py 1 --bin $<TARGET_FILE_DIR:omni-robot>
+                   --output-dir ${CMAKE_BINARY_DIR}/soak_smoke)
+  set_tests_properties(cli.soak_smoke PROPERTIES LABELS cli TIMEOUT 600)
+endif()
 
 # PyTorch -> ONNX -> omni-convert -> omni-run against PyTorch's outputs (Debian's python3-torch).
 if(TARGET omni-convert AND TARGET omni-run)

@@ -217,6 +217,22 @@ TEST_F(ArmFixture, GarbageRepliesAreALinkError) {
   arm->read(q);
 }
 
+TEST_F(ArmFixture, RepliesInTwoSegmentsAreReassembled) {
+  FakeRealmanController fake({.dof = 7, .joints = {10000, -20000, 30000, 0, 45000, -90000, 1}});
+  fake.split_replies(true);
+  auto arm = make_arm(fake.port());
+  arm->connect();
+  std::vector<double> q(7);
+  for (int frame = 1; frame <= 20; ++frame) {
+    tick();
+    arm->read(q);
+    EXPECT_NEAR(q[1], degrees_to_radians(-20), 1e-12) << frame;
+    arm->command(q);
+  }
+  EXPECT_EQ(fake.malformed_requests(), 0u) << fake.last_malformed();
+  EXPECT_EQ(arm->stats().frames_sent, 20u);
+}
+
 TEST_F(ArmFixture, ControllerErrorCodeIsALinkError) {
   FakeRealmanController fake;
   auto arm = make_arm(fake.port());

@@ -249,7 +249,21 @@ bool ControlLoop::read_robot(Nanos now) {
 }
 
 void ControlLoop::command_tick(Nanos /*deadline*/) {
-  const Nanos now = clock_.now();
+  command_step(clock_.now());
+  const Watchdog::Counters& w = watchdog_.counters();
+  std::uint64_t holds = 0;
+  for (std::uint64_t entries : w.hold_entries) holds += entries;
+  holds_published_.store(holds, std::memory_order_relaxed);
+  link_losses_published_.store(w.link_losses, std::memory_order_relaxed);
+  reconnects_published_.store(w.reconnects, std::memory_order_relaxed);
+}
+
+ControlLoop::Progress ControlLoop::progress() const {
+  return {commands_sent(), holds_published_.load(std::memory_order_relaxed),
+          link_losses_published_.load(std::memory_order_relaxed), reconnects_published_.load(std::memory_order_relaxed)};
+}
+
+void ControlLoop::command_step(Nanos now) {
   read_robot(now);
 
   const Nanos t_smooth = stopwatch_.now();

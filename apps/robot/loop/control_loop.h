@@ -120,6 +120,12 @@ class ControlLoop {
   std::uint64_t camera_errors() const { return camera_errors_; }
   const std::string& first_camera_error() const { return first_camera_error_; }
   // Every count of the run by name, for metrics.json (read after the loop stopped).
+  // The run so far, safe to read from another thread while the loop runs (a progress line):
+  // the command thread publishes it after every tick.
+  struct Progress {
+    std::uint64_t commands_sent = 0, holds = 0, link_losses = 0, reconnects = 0;
+  };
+  Progress progress() const;
   MetricCounters counters() const;
 
  private:
@@ -135,6 +141,8 @@ class ControlLoop {
 
   LoopSettings settings_;
   LoopDevices devices_;
+  // One command tick's work (command_tick publishes the progress after it).
+  void command_step(Nanos now);
   Clock& clock_;
   const Clock& stopwatch_;
   StateMailbox& robot_state_;
@@ -167,7 +175,8 @@ class ControlLoop {
   std::int64_t last_step_ = -1;
   bool holding_ = false;
   Nanos pending_camera_stamp_ = -1;
-  std::atomic<std::uint64_t> commands_sent_{0};  // read by the progress line from another thread
+  // Read by the progress line from another thread.
+  std::atomic<std::uint64_t> commands_sent_{0}, holds_published_{0}, link_losses_published_{0}, reconnects_published_{0};
   std::uint64_t chunks_accepted_ = 0;
   std::uint64_t targets_clamped_ = 0;  // ensembled targets outside the joint limits
 };

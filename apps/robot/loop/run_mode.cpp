@@ -119,7 +119,10 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   limits.should_stop = [&loop] { return stop_requested() || loop.input_ended(); };
   if (!options.quiet) {
     limits.progress = [&loop](Nanos elapsed) {
-      std::printf("  %5.1f s  commands %llu\n", to_seconds(elapsed), static_cast<unsigned long long>(loop.commands_sent()));
+      const ControlLoop::Progress p = loop.progress();
+      std::printf("  %5.1f s  commands %llu  holds %llu  link losses %llu  reconnects %llu\n", to_seconds(elapsed),
+                  static_cast<unsigned long long>(p.commands_sent), static_cast<unsigned long long>(p.holds),
+                  static_cast<unsigned long long>(p.link_losses), static_cast<unsigned long long>(p.reconnects));
       std::fflush(stdout);
     };
   }

@@ -7,7 +7,8 @@
 // The Realman fake listens on 127.0.0.1:<port>; the Inspire fake is a pseudo-terminal whose
 // slave is symlinked at <inspire-link> (so the config can name a fixed path). The arm starts
 // at sim.yaml's home pose, the hand open. Type a fault on stdin to try the app's hold and
-// reconnect: drop, stall, garbage, resume (arm); silent, corrupt, split, noise, normal (hand).
+// reconnect: drop, stall, garbage, split-arm, resume (arm); silent, corrupt, split, noise,
+// normal (hand).
 // Every second a status line; Ctrl-C ends.
 #include <poll.h>
 #include <unistd.h>
@@ -66,7 +67,8 @@ int main(int argc, char** argv) {
     std::printf("fake Realman controller: 127.0.0.1:%d\n", arm.port());
     std::printf("fake Inspire hand:       %s (-> %s)\n", link_path.c_str(), hand.slave_path().c_str());
     std::printf("run:  omni-robot run --config apps/robot/configs/realman_inspire_fake.yaml --duration 10\n");
-    std::printf("faults on stdin: drop | stall | garbage | resume (arm); silent | corrupt | split | noise | normal (hand)\n");
+    std::printf("faults on stdin: drop | stall | garbage | split-arm | resume (arm); "
+                "silent | corrupt | split | noise | normal (hand)\n");
     std::fflush(stdout);
 
     std::signal(SIGINT, on_signal);
@@ -84,7 +86,8 @@ int main(int argc, char** argv) {
         if (fault == "drop") arm.drop_link();
         else if (fault == "stall") arm.stall(true);
         else if (fault == "garbage") arm.garbage(true);
-        else if (fault == "resume") { arm.stall(false); arm.garbage(false); }
+        else if (fault == "split-arm") arm.split_replies(true);
+        else if (fault == "resume") { arm.stall(false); arm.garbage(false); arm.split_replies(false); }
         else if (fault == "silent") hand.silent(true);
         else if (fault == "corrupt") hand.corrupt_replies(1);
         else if (fault == "split") hand.split_replies(true);

@@ -81,7 +81,9 @@ std::string FakeRealmanController::last_malformed() const {
 
 void FakeRealmanController::reply(int client, const std::string& text) {
   // A test fake: a short blocking send is fine (the driver reads promptly).
-  [[maybe_unused]] const ssize_t n = ::send(client, text.data(), text.size(), MSG_NOSIGNAL);
+  const std::size_t first = split_ ? text.size() / 2 : text.size();
+  [[maybe_unused]] ssize_t n = ::send(client, text.data(), first, MSG_NOSIGNAL);
+  if (first < text.size()) n = ::send(client, text.data() + first, text.size() - first, MSG_NOSIGNAL);
 }
 
 void FakeRealmanController::push_state() {

@@ -9,7 +9,9 @@
 // Faults (switch them at any time): drop_link() closes the current connection;
 // refuse_connections() accepts and closes at once; stall() stops answering (requests are
 // still read); garbage() answers every request with bytes that are not JSON;
-// set_arm_error() reports a controller error code in the state.
+// set_arm_error() reports a controller error code in the state; split_replies() writes every
+// reply in two send() calls on a socket with Nagle's algorithm on (as a controller may), so
+// the second half waits for the driver's ACK of the first.
 #pragma once
 
 #include <atomic>
@@ -42,6 +44,7 @@ class FakeRealmanController {
   void refuse_connections(bool on) { refusing_ = on; }
   void stall(bool on) { stalled_ = on; }
   void garbage(bool on) { garbage_ = on; }
+  void split_replies(bool on) { split_ = on; }
   void set_arm_error(std::int64_t code) { arm_error_ = code; }
 
   std::vector<std::int64_t> joints() const;
@@ -67,7 +70,8 @@ class FakeRealmanController {
   int listen_fd_ = -1, udp_fd_ = -1, wake_[2] = {-1, -1};
   int port_ = 0;
   std::thread thread_;
-  std::atomic<bool> stop_{false}, drop_requested_{false}, refusing_{false}, stalled_{false}, garbage_{false};
+  std::atomic<bool> stop_{false}, drop_requested_{false}, refusing_{false}, stalled_{false}, garbage_{false},
+      split_{false};
   std::atomic<std::int64_t> arm_error_{0};
   std::atomic<std::uint64_t> frames_accepted_{0}, violations_{0}, state_requests_{0}, connections_{0}, refused_{0}, malformed_{0},
       push_datagrams_{0};

@@ -1,5 +1,8 @@
 #include "loop/control_loop.h"
 
+#include <sched.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -11,6 +14,20 @@ double rate_key(const Params& rates, std::string_view key, double fallback) {
   const double hz = rates.number(key, fallback);
   if (!(hz >= 0.1 && hz <= 10000)) rates.fail(key, "must be a rate from 0.1 to 10000 Hz");
   return hz;
+}
+
+// loop.cpu_affinity.<stage>: CPU indices this machine has (empty: any CPU).
+std::vector<int> cpu_list(const Params& affinity, std::string_view stage) {
+  const long cpus = std::min<long>(sysconf(_SC_NPROCESSORS_CONF), CPU_SETSIZE);
+  std::vector<int> list;
+  for (double c : affinity.numbers(stage, {})) {
+    if (!(c >= 0 && c < static_cast<double>(cpus) && c == std::floor(c))) {
+      affinity.fail(stage, "expected CPU indices 0.." + std::to_string(cpus - 1) + " (this machine's), got " +
+                               std::to_string(c));
+    }
+    list.push_back(static_cast<int>(c));
+  }
+  return list;
 }
 
 LoopDevices checked(LoopDevices devices) {
@@ -53,6 +70,11 @@ LoopSettings LoopSettings::from_config(const Params& rates, const Params& smooth
   const std::int64_t priority = loop.integer("realtime_priority", 0);
   if (priority < 0 || priority > 99) loop.fail("realtime_priority", "must be 0 (off) or a SCHED_FIFO priority 1..99");
   s.realtime_priority = static_cast<int>(priority);
+  const Params affinity = loop.child("cpu_affinity");
+  s.capture_cpus = cpu_list(affinity, "capture");
+  s.policy_cpus = cpu_list(affinity, "policy");
+  s.command_cpus = cpu_list(affinity, "command");
+  affinity.reject_unknown();
   s.lock_memory = loop.flag("lock_memory", s.realtime_priority > 0);
   const double offset = loop.number("policy_offset_s", 0.005);
   if (!(offset >= 0) || offset >= 1.0 / s.policy_hz) loop.fail("policy_offset_s", "must be >= 0 and below one policy period");
@@ -92,9 +114,12 @@ ControlLoop::ControlLoop(const LoopSettings& settings, LoopDevices devices, Cloc
 
 std::vector<ScheduledStage> ControlLoop::stages(Nanos t0) {
   start(t0);
-  return {{capture_start(), settings_.camera_period, &metrics_.capture_thread, [this](Nanos d) { capture_tick(d); }, 1},
-          {policy_start(), settings_.policy_period, &metrics_.policy_thread, [this](Nanos d) { action_tick(d); }, 2},
-          {command_start(), settings_.command_period, &metrics_.command_thread, [this](Nanos d) { command_tick(d); }, 0}};
+  return {{capture_start(), settings_.camera_period, &metrics_.capture_thread, [this](Nanos d) { capture_tick(d); }, 1,
+           settings_.capture_cpus},
+          {policy_start(), settings_.policy_period, &metrics_.policy_thread, [this](Nanos d) { action_tick(d); }, 2,
+           settings_.policy_cpus},
+          {command_start(), settings_.command_period, &metrics_.command_thread, [this](Nanos d) { command_tick(d); }, 0,
+           settings_.command_cpus}};
 }
 
 Schedule ControlLoop::schedule(std::vector<ScheduledStage> extra) {

@@ -26,6 +26,9 @@
 //     realtime_priority: 0 # > 0: SCHED_FIFO for the loop threads (needs CAP_SYS_NICE): the command
 //                          #   thread at it, capture one below, the policy (and the runtime's
 //                          #   worker threads, which inherit its priority) two below
+//     cpu_affinity: {}     # per stage thread, the CPUs it may run on: {command: [1], capture: [0],
+//                          #   policy: [0]} (the runtime's workers inherit the policy thread's);
+//                          #   absent: any CPU
 //     lock_memory: false   # mlockall before the loop (default: true when realtime_priority > 0)
 //                          #   (a memlock limit, ulimit -l, below the process size: a warning, no lock)
 //     policy_offset_s: 0.005  # the policy stage runs this long after the capture stage
@@ -61,6 +64,7 @@ struct LoopSettings {
   Nanos policy_offset = 0;
   bool simulated = false;
   int realtime_priority = 0;
+  std::vector<int> capture_cpus, policy_cpus, command_cpus;  // loop.cpu_affinity (empty: any CPU)
   bool lock_memory = false;
   double ensemble_k = 0.01;
   WatchdogSettings watchdog;
@@ -116,16 +120,16 @@ class ControlLoop {
   const Watchdog& watchdog() const { return watchdog_; }
   const SafetyFilter& safety() const { return safety_; }
   std::uint64_t commands_sent() const { return commands_sent_.load(std::memory_order_relaxed); }
-  // Failed grabs and the first one's message, after the loop stopped.
-  std::uint64_t camera_errors() const { return camera_errors_; }
-  const std::string& first_camera_error() const { return first_camera_error_; }
-  // Every count of the run by name, for metrics.json (read after the loop stopped).
   // The run so far, safe to read from another thread while the loop runs (a progress line):
   // the command thread publishes it after every tick.
   struct Progress {
     std::uint64_t commands_sent = 0, holds = 0, link_losses = 0, reconnects = 0;
   };
   Progress progress() const;
+  // Failed grabs and the first one's message, after the loop stopped.
+  std::uint64_t camera_errors() const { return camera_errors_; }
+  const std::string& first_camera_error() const { return first_camera_error_; }
+  // Every count of the run by name, for metrics.json (read after the loop stopped).
   MetricCounters counters() const;
 
  private:
@@ -137,12 +141,12 @@ class ControlLoop {
 
   std::int64_t policy_step_at(Nanos t) const;
   bool read_robot(Nanos now);
+  // One command tick's work (command_tick publishes the progress after it).
+  void command_step(Nanos now);
   void offer_annotation(const Observation& observation, Nanos now);
 
   LoopSettings settings_;
   LoopDevices devices_;
-  // One command tick's work (command_tick publishes the progress after it).
-  void command_step(Nanos now);
   Clock& clock_;
   const Clock& stopwatch_;
   StateMailbox& robot_state_;

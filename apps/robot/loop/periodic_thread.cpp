@@ -13,8 +13,13 @@
 namespace omni::robot {
 
 PeriodicThread::PeriodicThread(Clock& clock, Nanos period, PeriodicStats& stats,
-                               std::function<void(Nanos deadline)> body, int realtime_priority)
-    : clock_(clock), period_(period), stats_(stats), body_(std::move(body)), realtime_priority_(realtime_priority) {
+                               std::function<void(Nanos deadline)> body, int realtime_priority, std::vector<int> cpus)
+    : clock_(clock),
+      period_(period),
+      stats_(stats),
+      body_(std::move(body)),
+      realtime_priority_(realtime_priority),
+      cpus_(std::move(cpus)) {
   check(period_ > 0, "periodic thread '" + stats.name + "': the period must be positive");
   stats_.period = period_;
 }
@@ -33,6 +38,7 @@ void PeriodicThread::stop() {
 }
 
 void PeriodicThread::loop(Nanos start) {
+  if (!cpus_.empty()) pin_thread(stats_.name, cpus_);
   if (realtime_priority_ > 0) make_thread_realtime(stats_.name, realtime_priority_);
   Nanos deadline = start;
   try {
@@ -64,6 +70,19 @@ bool make_thread_realtime(const std::string& name, int priority) {
   if (rc != 0) {
     std::fprintf(stderr, "omni-robot: warning: thread '%s': SCHED_FIFO priority %d not permitted (%s); running at normal priority\n",
                  name.c_str(), priority, std::strerror(rc));
+    return false;
+  }
+  return true;
+}
+
+bool pin_thread(const std::string& name, const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (int cpu : cpus) CPU_SET(cpu, &set);
+  const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  if (rc != 0) {
+    std::fprintf(stderr, "omni-robot: warning: thread '%s': CPU affinity not applied (%s); running on any CPU\n",
+                 name.c_str(), std::strerror(rc));
     return false;
   }
   return true;

@@ -13,6 +13,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/clock.h"
 #include "loop/metrics.h"
@@ -23,7 +24,7 @@ class PeriodicThread {
  public:
   // body(deadline) runs once per period. stats.period is set from `period`.
   PeriodicThread(Clock& clock, Nanos period, PeriodicStats& stats, std::function<void(Nanos deadline)> body,
-                 int realtime_priority = 0);
+                 int realtime_priority = 0, std::vector<int> cpus = {});
   ~PeriodicThread();  // stops and joins
   PeriodicThread(const PeriodicThread&) = delete;
   PeriodicThread& operator=(const PeriodicThread&) = delete;
@@ -44,6 +45,7 @@ class PeriodicThread {
   PeriodicStats& stats_;
   std::function<void(Nanos)> body_;
   int realtime_priority_;
+  std::vector<int> cpus_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> failed_{false};
   std::exception_ptr error_;
@@ -53,6 +55,9 @@ class PeriodicThread {
 // SCHED_FIFO at `priority` for the calling thread; false (and a warning on stderr naming the
 // thread) when not permitted.
 bool make_thread_realtime(const std::string& name, int priority);
+// Restricts the calling thread to `cpus`; false (and a warning naming the thread) when the
+// system refuses (a CPU outside the process's cpuset).
+bool pin_thread(const std::string& name, const std::vector<int>& cpus);
 // mlockall(MCL_CURRENT | MCL_FUTURE): no page faults in the loops; false + a warning when
 // not permitted.
 bool lock_process_memory();

@@ -49,7 +49,7 @@ void run_realtime(const Schedule& run, Clock& clock, const RunLimits& limits) {
   const std::vector<ScheduledStage> stages = run.start(t0);
   std::vector<std::unique_ptr<PeriodicThread>> threads;
   for (const ScheduledStage& s : stages) {
-    threads.push_back(std::make_unique<PeriodicThread>(clock, s.period, *s.stats, s.tick, stage_priority(run, s)));
+    threads.push_back(std::make_unique<PeriodicThread>(clock, s.period, *s.stats, s.tick, stage_priority(run, s), s.cpus));
   }
   for (std::size_t i = 0; i < stages.size(); ++i) threads[i]->start(stages[i].start);
 

@@ -32,6 +32,7 @@ struct ScheduledStage {
   // control loop: command 0, capture 1, action (the policy, whose runtime worker threads
   // inherit its priority) 2, so the command stream preempts an inference.
   int priority_below = 0;
+  std::vector<int> cpus;  // the CPUs the stage's thread may run on (realtime; empty: any)
 };
 
 struct Schedule {

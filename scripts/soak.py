@@ -118,7 +118,7 @@ def main(argv=None):
     os.makedirs(out, exist_ok=True)
 
     with tempfile.TemporaryDirectory(prefix="omni-soak-") as work:
-        model = args.model
+        model = os.path.abspath(args.model) if args.model else None
         demo = os.path.join(ROOT, "build", "demo", "omniadapt_demo.omni")
         if not model:
             model = demo if os.path.exists(demo) else throwaway_model(args.bin, work)

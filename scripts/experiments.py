@@ -6,6 +6,7 @@ scene variants. Run through scripts/experiments.sh (which builds first).
 
   scripts/experiments.sh [--quick] [--table methods|masks|attention|dabn|scenes|all] [--row NAME]...
                          [--conditions train,new_scene,...] [--output-dir DIR]
+  scripts/experiments.sh --report-only [--output-dir DIR]   # the tables again, from results.json
 
 Writes OUT/results.json (every cell: trials, target, pick, success with 95% Wilson
 intervals, the eval.json it came from, the model and its training time; merged across runs,
@@ -185,6 +186,13 @@ def percent(cell, key):
     return f"{cell[key]}/{cell['trials']} ({100 * cell[key] / cell['trials']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}])"
 
 
+def first_trials(cell, key, n):
+    """`key` successes over the cell's first n trials (its eval.json keeps every trial)."""
+    with open(cell["eval_json"]) as f:
+        per_trial = json.load(f)["per_trial"][:n]
+    return f"{sum(bool(t[key]) for t in per_trial)}/{n}"
+
+
 def markdown(results, meta):
     rows = results["rows"]
     lines = [f"# OminiAdapt experiments in simulation", "", meta, "",
@@ -196,14 +204,24 @@ def markdown(results, meta):
         if not names:
             continue
         lines += [f"## {title}", "", "| row | " + " | ".join(f"{c} success | paper" for c in CONDITIONS)
-                  + " | train target | train pick | training s |",
-                  "|---" * (2 + 2 * len(CONDITIONS) + 2) + "|"]
+                  + " | train target | paper | train pick | paper | training s |",
+                  "|---" * (2 + 2 * len(CONDITIONS) + 4) + "|"]
+        # A row with more trials than the table's others (OminiAdapt's 20 beside ablations' 10)
+        # also shows its count over their seeds, the first ones: like for like.
+        fewest = min(c["trials"] for n in names for c in rows[n]["cells"].values())
+
+        def cell_text(cell, key):
+            text = percent(cell, key)
+            if cell and cell["trials"] > fewest:
+                text += f"; first {fewest}: {first_trials(cell, key, fewest)}"
+            return text
+
         for n in names:
             r, paper = rows[n], PAPER.get(table, {}).get(n, {})
-            cells = [f"{percent(r['cells'].get(c), 'success')} | {paper.get(c, '-')}" for c in CONDITIONS]
+            cells = [f"{cell_text(r['cells'].get(c), 'success')} | {paper.get(c, '-')}" for c in CONDITIONS]
             train = r["cells"].get("train")
-            lines.append(f"| {n} | " + " | ".join(cells) + f" | {percent(train, 'target')} | {percent(train, 'pick')}"
-                         f" | {r['train_seconds']:.0f} |")
+            lines.append(f"| {n} | " + " | ".join(cells) + f" | {cell_text(train, 'target')} | {paper.get('target', '-')}"
+                         f" | {cell_text(train, 'pick')} | {paper.get('pick', '-')} | {r['train_seconds']:.0f} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -243,6 +261,8 @@ def main(argv=None):
     ap.add_argument("--output-dir", default=os.path.join(ROOT, "build", "experiments"))
     ap.add_argument("--bin", default=os.path.join(ROOT, os.environ.get("OMNI_BUILD_DIR", "build"), "bin"),
                     help="where omni-robot and omni-convert are (default build/bin)")
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing: write results.md and success.png again from results.json")
     args = ap.parse_args(argv)
     args.episodes = args.episodes or (10 if args.quick else 50)
     args.steps = args.steps or (300 if args.quick else 3000)
@@ -253,23 +273,30 @@ def main(argv=None):
         ap.error(f"unknown condition(s) {bad}; known: {list(CONDITIONS)}")
 
     ex = Experiments(args)
-    start = time.monotonic()
-    for name in ex.rows_to_run():
-        for c in conditions:
-            ex.evaluate(name, ROWS[name], c, ex.trials_for(ROWS[name]))
-    seconds = time.monotonic() - start
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    meta = (f"{time.strftime('%Y-%m-%d')}, commit {commit}, `scripts/experiments.sh {' '.join(argv or sys.argv[1:])}`: "
-            f"{args.episodes} demonstrations, {args.steps} training steps per row; this run took {seconds / 60:.1f} min.")
-    ex.results["last_run"] = {"date": time.strftime("%Y-%m-%d %H:%M"), "commit": commit, "seconds": seconds,
-                              "episodes": args.episodes, "steps": args.steps, "argv": argv or sys.argv[1:]}
-    ex.save()
+    if args.report_only:
+        if "last_run" not in ex.results:
+            ap.error(f"{ex.results_path} holds no finished run to report")
+    else:
+        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True).stdout.strip()
+        start = time.monotonic()
+        for name in ex.rows_to_run():
+            for c in conditions:
+                ex.evaluate(name, ROWS[name], c, ex.trials_for(ROWS[name]))
+        ex.results["last_run"] = {"date": time.strftime("%Y-%m-%d %H:%M"), "commit": commit,
+                                  "seconds": time.monotonic() - start, "episodes": args.episodes, "steps": args.steps,
+                                  "argv": argv or sys.argv[1:]}
+        ex.save()
+    run_ = ex.results["last_run"]
+    meta = (f"{run_['date']}, commit {run_['commit']}, `scripts/experiments.sh {' '.join(run_['argv'])}`: "
+            f"{run_['episodes']} demonstrations, {run_['steps']} training steps per row; that run took "
+            f"{run_['seconds'] / 60:.1f} min.")
     md = os.path.join(ex.out, "results.md")
     with open(md + ".tmp", "w") as f:
         f.write(markdown(ex.results, meta))
     os.replace(md + ".tmp", md)
     chart(ex.results, os.path.join(ex.out, "success.png"))
-    log(f"done in {seconds / 60:.1f} min: {ex.results_path}, {md}, {os.path.join(ex.out, 'success.png')}")
+    log(f"done in {run_['seconds'] / 60:.1f} min: {ex.results_path}, {md}, {os.path.join(ex.out, 'success.png')}")
     return 0
 
 

@@ -26,5 +26,9 @@ for key in ("model", "train_seconds", "steps", "tables"):
 assert r["last_run"]["steps"] == 5
 PY
 grep -q "^## Methods" "$T/run/results.md" || fail "results.md has no methods table"
+rm "$T/run/results.md"
+expect 0 "done in" -- /usr/bin/python3 "$EXPERIMENTS" --report-only --output-dir "$T/run"
+[ -s "$T/run/results.md" ] || fail "--report-only wrote no results.md"
+expect 2 "holds no finished run" -- /usr/bin/python3 "$EXPERIMENTS" --report-only --output-dir "$T/empty"
 
 if [ "$failures" -eq 0 ]; then echo "experiments smoke: all checks passed"; else echo "experiments smoke: $failures failed"; exit 1; fi

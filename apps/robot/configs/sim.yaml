@@ -101,6 +101,7 @@ loop:
   clock: realtime             # realtime | simulated (deterministic: same input, same actions)
   realtime_priority: 0        # > 0: SCHED_FIFO for the loop threads (needs CAP_SYS_NICE): command at N,
                               #   capture N-1, policy and the runtime's workers N-2
+  # cpu_affinity: {command: [1], capture: [0], policy: [0]}   # pin loop threads (absent: any CPU)
   policy_offset_s: 0.005      # the policy tick runs this long after the capture tick
 
 outputs:

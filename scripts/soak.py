@@ -6,6 +6,7 @@ whether it made the loop hold and whether the loop recovered (moving again, reco
 where the link was lost) before the next one. Run through scripts/soak.sh.
 
   scripts/soak.sh [MINUTES] [--fault-every S] [--model FILE] [--output-dir DIR]
+  scripts/soak.sh 0.2 --fault-every 0 --cpu-hog --realtime-priority 10   # the real-time check
 
 The faults cycle through what the fakes can do: the arm's TCP link dropped, stalled
 (silent), speaking garbage and writing each reply in two TCP segments; the hand silent, one
@@ -14,6 +15,10 @@ matching "resume"/"normal" a third of a period later, which leaves the loop the 
 period (reconnect backoff included) to recover. The policy: --model, else the demo's
 (build/demo/omniadapt_demo.omni), else a throwaway one trained for a few steps here (its
 actions do not matter; the loop's work does).
+
+The real-time check: --cpu-hog runs one busy process per CPU (normal priority) beside the
+app, --realtime-priority N gives the loop threads SCHED_FIFO (command at N, capture N-1,
+policy and its runtime workers N-2): the command thread's deadline misses are the measure.
 
 Writes OUT/soak.json (RSS samples, fault table, the run's metrics.json counters) and the
 run's own outputs under OUT/run. Exit 1 when a fault did not end in a recovery.
@@ -103,15 +108,17 @@ def fault_rows(faults, progress, end):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("minutes", nargs="?", type=float, default=30, help="length of the run (default 30)")
-    ap.add_argument("--fault-every", type=float, default=8, help="seconds between faults (default 8)")
+    ap.add_argument("--fault-every", type=float, default=8, help="seconds between faults (default 8; 0: none)")
+    ap.add_argument("--cpu-hog", action="store_true", help="a busy process per CPU beside the app")
+    ap.add_argument("--realtime-priority", type=int, default=0, help="loop.realtime_priority for the run (default 0)")
     ap.add_argument("--warm-up", type=float, default=None, help="seconds before RSS growth counts (default: "
                     "a tenth of the run, at most 60)")
     ap.add_argument("--model", help="the policy (.omni) for the sim cameras")
     ap.add_argument("--output-dir", default=os.path.join(ROOT, "build", "soak"))
     ap.add_argument("--bin", default=os.path.join(ROOT, os.environ.get("OMNI_BUILD_DIR", "build"), "bin"))
     args = ap.parse_args(argv)
-    if args.minutes <= 0 or args.fault_every < 6:
-        ap.error("MINUTES must be positive and --fault-every at least 6 s (the reconnect backoff reaches 2 s)")
+    if args.minutes <= 0 or (args.fault_every != 0 and args.fault_every < 6):
+        ap.error("MINUTES must be positive and --fault-every 0 or at least 6 s (the reconnect backoff reaches 2 s)")
     seconds = args.minutes * 60
     warm_up = args.warm_up if args.warm_up is not None else min(60.0, seconds / 10)
     out = os.path.abspath(args.output_dir)
@@ -126,16 +133,21 @@ def main(argv=None):
         port = 20000 + os.getpid() % 20000
         fakes = subprocess.Popen([os.path.join(args.bin, "omni-fake-devices"), "--realman-port", str(port),
                                   "--inspire-link", link], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+        hogs = []
         try:
+            if args.cpu_hog:
+                hogs = [subprocess.Popen([PYTHON, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
             for _ in range(100):
                 if os.path.exists(link):
                     break
                 time.sleep(0.05)
-            log(f"soak: {args.minutes:g} min, a fault every {args.fault_every:g} s, policy {model}")
+            log(f"soak: {args.minutes:g} min, " + (f"a fault every {args.fault_every:g} s" if args.fault_every else "no faults")
+                + (f", {len(hogs)} CPU hogs" if hogs else "") + f", realtime priority {args.realtime_priority}, policy {model}")
             app = subprocess.Popen([os.path.join(args.bin, "omni-robot"), "run", "--config", CONFIG,
                                     "--set", f"robot.limbs[0].port={port}", "--set", f"robot.limbs[1].device={link}",
                                     "--set", f"policy.model={model}", "--set", "outputs.video=false",
-                                    "--set", "outputs.snapshot_every=0", "--duration", str(seconds),
+                                    "--set", "outputs.snapshot_every=0", "--set",
+                                    f"loop.realtime_priority={args.realtime_priority}", "--duration", str(seconds),
                                     "--output-dir", os.path.join(out, "run")],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             start = time.monotonic()
@@ -154,7 +166,7 @@ def main(argv=None):
             reader.start()
 
             rss, faults, pending_end = [], [], None
-            next_fault, k, next_sample = args.fault_every, 0, 0.0
+            next_fault, k, next_sample = (args.fault_every or float("inf")), 0, 0.0
             while app.poll() is None:
                 now = time.monotonic() - start
                 if now >= next_sample:
@@ -179,8 +191,9 @@ def main(argv=None):
             reader.join(timeout=5)
             end = time.monotonic() - start
         finally:
-            fakes.terminate()
-            fakes.wait(timeout=10)
+            for p in [fakes, *hogs]:
+                p.terminate()
+                p.wait(timeout=10)
         if app.returncode != 0:
             print("\n".join(tail), file=sys.stderr)
             log(f"soak: omni-robot run failed (exit {app.returncode})")
@@ -193,7 +206,8 @@ def main(argv=None):
     growth_kib = (warm[-1] - warm[0]) if len(warm) >= 2 else None
     misses = {name: t["deadline_misses"] for name, t in metrics["threads"].items()}
     counters = metrics["counters"]
-    report = {"minutes": args.minutes, "fault_every_s": args.fault_every, "warm_up_s": warm_up, "model": model,
+    report = {"minutes": args.minutes, "fault_every_s": args.fault_every, "cpu_hogs": args.cpu_hog,
+              "realtime_priority": args.realtime_priority, "warm_up_s": warm_up, "model": model,
               "rss_kib": rss, "rss_growth_after_warm_up_kib": growth_kib, "deadline_misses": misses,
               "faults": rows, "counters": counters}
     tmp = os.path.join(out, "soak.json.tmp")

@@ -1,4 +1,4 @@
-// Identity and inference-mode Dropout.
+// Identity and inference-mode Dropout (and training-mode Dropout with ratio 0, the same).
 #include <gtest/gtest.h>
 
 #include "op_test.h"
@@ -42,9 +42,31 @@ TEST(Dropout, RatioAndFalseTrainingModeAreAccepted) {
   EXPECT_EQ(no_ratio[0].values<float>(), (std::vector<float>{5}));
 }
 
+TEST(Dropout, TrainingModeWithAConstantZeroRatioIsIdentity) {
+  auto out = OpTest("Dropout")
+                 .input(Tensor::f32({3}, {1, -2, 3}))
+                 .constant(Tensor::f32({}, {0.0f}))
+                 .constant(Tensor::boolean({}, {true}))
+                 .run(2);
+  EXPECT_EQ(out[0].values<float>(), (std::vector<float>{1, -2, 3}));
+  EXPECT_EQ(out[1].values<uint8_t>(), (std::vector<uint8_t>{1, 1, 1}));
+}
+
+void expect_refused(OpTest test, const std::string& why) {
+  try {
+    test.build();
+    ADD_FAILURE() << "accepted: " << why;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+  }
+}
+
 TEST(Dropout, Rejections) {
   const Tensor x = Tensor::f32({2}, {1, 2});
-  EXPECT_THROW(OpTest("Dropout").input(x).no_input().constant(Tensor::boolean({}, {true})).build(), Error);  // training
+  const Tensor training = Tensor::boolean({}, {true});
+  expect_refused(OpTest("Dropout").input(x).no_input().constant(training), "the default ratio 0.5");
+  expect_refused(OpTest("Dropout").input(x).constant(Tensor::f32({}, {0.1f})).constant(training), "a non-zero ratio");
+  expect_refused(OpTest("Dropout").input(x).input(Tensor::f32({}, {0.0f})).constant(training), "a ratio given at run time");
   EXPECT_THROW(OpTest("Dropout").input(x).no_input().input(Tensor::boolean({}, {false})).build(),
                Error);                                                                               // not constant
   EXPECT_THROW(OpTest("Dropout").input(x).constant(Tensor::f32({2}, {0.1f, 0.2f})).build(), Error);  // ratio not scalar

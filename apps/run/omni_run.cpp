@@ -1,5 +1,5 @@
 // omni-run: runs a model file on given or random inputs, writes the outputs as .npy files and
-// prints per-run latency and the arena size.
+// prints per-run latency and the arena size (as text, or as one JSON line with --json).
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -14,6 +14,8 @@
 #include <string>
 #include <variant>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "omni/npy.h"
 #include "omni/omni.h"
@@ -43,6 +45,9 @@ options:
   --steps                list each step with the kernel chosen for it
   --profile              after the timed runs, time each step over --runs more runs and
                          list the steps by median time (slowest first) with their share
+  --json                 print the result as one JSON line instead of text: model, steps,
+                         threads, runs, latency_ms {median, min, p99, warmup}, arena_bytes,
+                         unshared_bytes, outputs [{name, dtype, shape, file}], task, dabn
   -h, --help             show this help
 )";
 
@@ -56,6 +61,7 @@ struct Options {
   omni::SessionOptions session;
   bool list_steps = false;
   bool profile = false;
+  bool json = false;
   std::string task;
   std::optional<omni::DabnMode> dabn;
 };
@@ -113,6 +119,8 @@ Options parse_args(int argc, char** argv) {
       o.list_steps = true;
     } else if (a == "--profile") {
       o.profile = true;
+    } else if (a == "--json") {
+      o.json = true;
     } else if (!a.empty() && a[0] == '-') {
       usage_error("unknown option '" + a + "'");
     } else if (o.model.empty()) {
@@ -122,6 +130,7 @@ Options parse_args(int argc, char** argv) {
     }
   }
   if (o.model.empty()) usage_error("no model file given");
+  if (o.json && (o.list_steps || o.profile)) usage_error("--json prints one result line: it does not combine with --steps or --profile");
   return o;
 }
 
@@ -240,14 +249,30 @@ int run(const Options& o) {
   std::sort(times.begin(), times.end());
   auto quantile = [&](double q) { return times[std::min(times.size() - 1, static_cast<size_t>(q * (times.size() - 1) + 0.5))]; };
 
-  std::printf("model: %s  (%zu steps, %d thread%s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
-              o.session.threads == 1 ? "" : "s");
-  if (!o.task.empty() || o.dabn) {
-    std::printf("task: %s  dabn: %s\n", o.task.empty() ? "(from the inputs)" : o.task.c_str(),
-                session.dabn_mode() == omni::DabnMode::kAdapt ? "adapt" : "freeze");
+  const bool dabn_adapt = session.dabn_mode() == omni::DabnMode::kAdapt;
+  nlohmann::json outputs = nlohmann::json::array();
+  if (!o.json) {
+    std::printf("model: %s  (%zu steps, %d thread%s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
+                o.session.threads == 1 ? "" : "s");
+    if (!o.task.empty() || o.dabn) {
+      std::printf("task: %s  dabn: %s\n", o.task.empty() ? "(from the inputs)" : o.task.c_str(), dabn_adapt ? "adapt" : "freeze");
+    }
   }
   for (size_t i = 0; i < session.num_outputs(); ++i) {
     const omni::TensorView t = session.output(i);
+    std::string path;
+    if (!o.output_dir.empty()) {
+      std::filesystem::create_directories(o.output_dir);
+      path = (std::filesystem::path(o.output_dir) / (file_name_for(t.name()) + ".npy")).string();
+      omni::write_npy(path, t.dtype(), std::vector<int64_t>(t.shape().begin(), t.shape().end()), t.data());
+    }
+    if (o.json) {
+      outputs.push_back({{"name", std::string(t.name())},
+                         {"dtype", std::string(omni::dtype_name(t.dtype()))},
+                         {"shape", std::vector<int64_t>(t.shape().begin(), t.shape().end())},
+                         {"file", path.empty() ? nlohmann::json() : nlohmann::json(path)}});
+      continue;
+    }
     std::printf("output %s: %s%s", std::string(t.name()).c_str(), std::string(omni::dtype_name(t.dtype())).c_str(),
                 shape_text(t.shape()).c_str());
     if (t.dtype() == omni::DType::kFloat32 && t.numel()) {
@@ -256,12 +281,22 @@ int run(const Options& o) {
       for (size_t k = 0; k < std::min<size_t>(6, v.size()); ++k) std::printf(" %.6g", v[k]);
     }
     std::printf("\n");
-    if (!o.output_dir.empty()) {
-      std::filesystem::create_directories(o.output_dir);
-      const std::string path = (std::filesystem::path(o.output_dir) / (file_name_for(t.name()) + ".npy")).string();
-      omni::write_npy(path, t.dtype(), std::vector<int64_t>(t.shape().begin(), t.shape().end()), t.data());
-      std::printf("  wrote %s\n", path.c_str());
-    }
+    if (!path.empty()) std::printf("  wrote %s\n", path.c_str());
+  }
+  if (o.json) {
+    const nlohmann::json result = {
+        {"model", o.model},
+        {"steps", session.steps().size()},
+        {"threads", o.session.threads},
+        {"runs", o.runs},
+        {"latency_ms", {{"median", quantile(0.5)}, {"min", times.front()}, {"p99", quantile(0.99)}, {"warmup", warmup_ms}}},
+        {"arena_bytes", session.arena_bytes()},
+        {"unshared_bytes", session.unshared_bytes()},
+        {"outputs", outputs},
+        {"task", o.task.empty() ? nlohmann::json() : nlohmann::json(o.task)},
+        {"dabn", dabn_adapt ? "adapt" : "freeze"}};
+    std::printf("%s\n", result.dump().c_str());
+    return 0;
   }
   std::printf("latency over %d runs: median %.3f ms, min %.3f ms, p99 %.3f ms (warm-up run %.3f ms)\n", o.runs,
               quantile(0.5), times.front(), quantile(0.99), warmup_ms);

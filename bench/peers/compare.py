@@ -76,7 +76,7 @@ class Bench:
         out = ["--output-dir", output_dir] if output_dir else []
         if peer == "ours":
             cmd = [self.a.omni_run, os.path.join(md, model + ".omni"), *flags, "--runs", str(runs),
-                   "--threads", str(threads), *out]
+                   "--threads", str(threads), "--json", *out]
             # Our process's peak RSS (mmapped weights that were touched included), for the memory table.
             return ["/usr/bin/time", "-f", "MAXRSS_KB %M", *cmd] if self.time_cmd else cmd
         if peer == "ort":
@@ -101,13 +101,13 @@ class Bench:
         if rc != 0:
             raise RuntimeError(f"{peer} failed on {model} (exit {rc}):\n{out[-2000:]}\n{err[-2000:]}")
         if peer == "ours":
-            lat = re.search(r"latency over \d+ runs: median ([0-9.]+) ms, min ([0-9.]+) ms", out)
-            arena = re.search(r"arena: (\d+) bytes", out)
+            try:
+                result = json.loads(out.strip().splitlines()[-1])  # omni-run --json: one line
+            except (IndexError, ValueError):
+                raise RuntimeError(f"omni-run printed no JSON result line:\n{out}")
             rss = re.search(r"MAXRSS_KB (\d+)", err)
-            if not lat or not arena:
-                raise RuntimeError(f"cannot parse omni-run's output:\n{out}")
-            return {"median_ms": float(lat.group(1)), "min_ms": float(lat.group(2)), "arena_bytes": int(arena.group(1)),
-                    "peak_rss_bytes": int(rss.group(1)) * 1024 if rss else None}
+            return {"median_ms": result["latency_ms"]["median"], "min_ms": result["latency_ms"]["min"],
+                    "arena_bytes": result["arena_bytes"], "peak_rss_bytes": int(rss.group(1)) * 1024 if rss else None}
         r = result_line(out)
         if r is None:
             raise RuntimeError(f"{peer}: no RESULT line:\n{out[-2000:]}")

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# omni-run and omni-demo-model as a user meets them: help, a real run, bad files, bad flags.
+# omni-run and omni-demo-model as a user meets them: help, a real run (text and --json), bad
+# files, bad flags.
 # usage: omni_run_cli_test.sh OMNI_RUN OMNI_DEMO_MODEL
 set -u
 RUN=$1
@@ -22,6 +23,17 @@ cmp -s "$T/out1/probabilities.npy" "$T/out2/probabilities.npy" || fail "1 and 2 
 expect 0 "profile over 3 runs \(median per step; sum of medians [0-9.]+ ms\)" -- \
   "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
 expect 0 "%  Conv '" -- "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
+
+expect 2 "does not combine with --steps or --profile" -- "$RUN" "$T/demo.omni" --json --profile
+"$RUN" "$T/demo.omni" --random-inputs --runs 2 --json --output-dir "$T/out3" > "$T/result.json" || fail "--json run failed"
+[ "$(wc -l < "$T/result.json")" -eq 1 ] || fail "--json printed more than one line"
+/usr/bin/python3 - "$T/result.json" "$T/out3/probabilities.npy" <<'PY' || fail "--json result lacks keys"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["runs"] == 2 and r["threads"] == 1 and r["steps"] > 0 and r["arena_bytes"] > 0, r
+assert set(r["latency_ms"]) == {"median", "min", "p99", "warmup"}, r
+assert r["outputs"] == [{"name": "probabilities", "dtype": "float32", "shape": [1, 10], "file": sys.argv[2]}], r
+PY
 
 expect 1 "no data for these inputs" -- "$RUN" "$T/demo.omni"
 expect 1 "input 'image' is float32\[1, 3, 32, 32\], but .* holds float32\[1, 10\]" -- \

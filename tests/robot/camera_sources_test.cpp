@@ -1,5 +1,6 @@
 // The camera sources: video files and image folders written here, loop on and off, the end
-// of a source; a missing V4L2 device; the synthetic camera over the shared scene.
+// of a source; a missing V4L2 device; a live camera closed by a failed grab and reopened with
+// backoff; the synthetic camera over the shared scene.
 #include "camera/camera.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "camera/reopening_camera.h"
 #include "camera/synthetic_scene.h"
 #include "core/clock.h"
 #include "test_files.h"
@@ -171,6 +173,71 @@ TEST(SyntheticCamera, DrawsTheSharedSceneWhereTheRobotStateSaysAndStepsIt) {
   small.state_dim = 7;
   EXPECT_THROW(open("{name: a, source: synthetic}", small), ConfigError);
   EXPECT_THROW(open("{name: a, source: synthetic, viewpoint: ceiling}", context), ConfigError);
+}
+
+// A device whose grabs and opens fail while the test says so.
+struct FlakyDevice {
+  bool grab_fails = false, open_fails = false;
+  int opens = 0;
+};
+
+class FlakyCamera final : public Camera {
+ public:
+  explicit FlakyCamera(FlakyDevice& device) : device_(device) {}
+  std::string_view name() const override { return "cam"; }
+  bool grab(Nanos now, Frame& frame) override {
+    if (device_.grab_fails) throw Error("flaky: grab failed");
+    frame.bgr = cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+    frame.stamp = now;
+    return true;
+  }
+
+ private:
+  FlakyDevice& device_;
+};
+
+TEST(ReopeningCamera, AFailedGrabClosesTheSourceAndItReopensWithBackoff) {
+  FlakyDevice device;
+  const Params params(YAML::Load("{name: cam, reconnect_initial_s: 0.5, reconnect_max_s: 2}"), "cameras[0]");
+  ReopeningCamera camera(params, [&]() -> std::unique_ptr<Camera> {
+    ++device.opens;
+    if (device.open_fails) throw Error("flaky: no such device");
+    return std::make_unique<FlakyCamera>(device);
+  });
+  constexpr Nanos ms = 1'000'000;
+  Frame frame;
+  EXPECT_EQ(device.opens, 1) << "opened at construction";
+  EXPECT_TRUE(camera.grab(0, frame));
+
+  device.grab_fails = true;
+  EXPECT_THROW(camera.grab(10 * ms, frame), Error);
+  EXPECT_FALSE(camera.open()) << "the device is released after a failed grab";
+  device.grab_fails = false;
+  device.open_fails = true;
+  try {
+    camera.grab(100 * ms, frame);  // within the backoff: no reopen tried
+    ADD_FAILURE() << "a closed camera delivered";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("flaky: grab failed"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(device.opens, 1);
+  EXPECT_THROW(camera.grab(510 * ms, frame), Error);  // reopen tried, the device is still away
+  EXPECT_EQ(device.opens, 2);
+  EXPECT_THROW(camera.grab(1200 * ms, frame), Error);  // the backoff doubled: 1 s from 510 ms
+  EXPECT_EQ(device.opens, 2);
+  device.open_fails = false;
+  EXPECT_TRUE(camera.grab(1510 * ms, frame));
+  EXPECT_EQ(device.opens, 3);
+  EXPECT_EQ(camera.reopens(), 1u);
+  EXPECT_TRUE(camera.open());
+}
+
+TEST(ReopeningCamera, AMissingDeviceAtStartIsAnError) {
+  const Params params(YAML::Load("{name: cam}"), "cameras[0]");
+  EXPECT_THROW(ReopeningCamera(params, []() -> std::unique_ptr<Camera> { throw Error("no such device"); }), Error);
+  EXPECT_THROW(ReopeningCamera(Params(YAML::Load("{name: cam, reconnect_initial_s: 0}"), "cameras[0]"),
+                               [] { return std::unique_ptr<Camera>(); }),
+               ConfigError);
 }
 
 }  // namespace

@@ -2,10 +2,13 @@
 //   cameras: - {name: cam_high, source: v4l2, device: /dev/v4l/by-id/usb-Intel_RealSense...-video-index0,
 //               width: 640, height: 480, fps: 30, fourcc: YUYV}
 // OpenCV converts the YUYV frames to BGR. A device that does not open, a grab that fails or a
-// frame of the wrong size throws omni::Error naming the camera and the device.
+// frame of the wrong size throws omni::Error naming the camera and the device; after a failed
+// grab the device is closed and reopened with backoff (camera/reopening_camera.h:
+// reconnect_initial_s, reconnect_max_s).
 #include <opencv2/videoio.hpp>
 
 #include "camera/camera.h"
+#include "camera/reopening_camera.h"
 #include "omni/error.h"
 
 namespace omni::robot {
@@ -66,7 +69,7 @@ class V4l2Camera final : public Camera {
 
 const CameraRegistry::Registration registration{
     "v4l2", [](const Params& params, const CameraContext& context) -> std::unique_ptr<Camera> {
-      return std::make_unique<V4l2Camera>(params, context);
+      return std::make_unique<ReopeningCamera>(params, [params, context] { return std::make_unique<V4l2Camera>(params, context); });
     }};
 
 }  // namespace

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "camera/camera.h"
-#include "drivers/reconnect_backoff.h"
+#include "core/reconnect_backoff.h"
 
 namespace omni::robot {
 

@@ -14,7 +14,7 @@
 #include <mutex>
 #include <string>
 
-#include "drivers/reconnect_backoff.h"
+#include "core/reconnect_backoff.h"
 #include "robot/limb.h"
 
 namespace omni::robot {

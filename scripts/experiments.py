@@ -7,6 +7,7 @@ scene variants. Run through scripts/experiments.sh (which builds first).
   scripts/experiments.sh [--quick] [--table methods|masks|attention|dabn|scenes|all] [--row NAME]...
                          [--conditions train,new_scene,...] [--output-dir DIR]
   scripts/experiments.sh --report-only [--output-dir DIR]   # the tables again, from results.json
+  scripts/experiments.sh --jobs 1      # rows trained one after another (2 torch threads each)
 
 Writes OUT/results.json (every cell: trials, target, pick, success with 95% Wilson
 intervals, the eval.json it came from, the model and its training time; merged across runs,
@@ -15,10 +16,12 @@ beside ours) and OUT/success.png (success per row and condition).
 """
 
 import argparse
+import concurrent.futures
 import json
 import os
 import subprocess
 import sys
+import threading
 import time
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -72,8 +75,12 @@ TABLE_TITLES = {"methods": "Methods (the paper's Table: picking apples)",
                 "scenes": "Training scenes (one scene, or half the demonstrations in each of two)"}
 
 
+_LOG_LOCK = threading.Lock()  # trainings side by side log from two threads
+
+
 def log(msg):
-    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+    with _LOG_LOCK:
+        print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
 def run(cmd, **kw):
@@ -125,7 +132,10 @@ class Experiments:
         """Trains, exports and converts a row's policy (once; kept in OUT/models)."""
         source = row.get("same_model_as", name)
         spec = ROWS[source]
-        path = os.path.join(self.out, "models", f"{source}_{self.args.episodes}demos_{self.args.steps}steps.omni")
+        threads = 2 if self.args.jobs == 1 else 1  # torch threads per training: the 2 cores shared
+        # (Torch's float reductions differ with the thread count: so do the models.)
+        path = os.path.join(self.out, "models", f"{source}_{self.args.episodes}demos_{self.args.steps}steps"
+                            + ("" if threads == 2 else f"_{threads}thread") + ".omni")
         meta = path + ".json"
         if not os.path.exists(path):
             os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -133,11 +143,15 @@ class Experiments:
             log(f"training {source} ({' '.join(spec['train']) or 'the defaults'}), {self.args.steps} steps")
             ckpt, onnx = path[:-5] + ".pt", path[:-5] + ".onnx"
             start = time.monotonic()
-            run([PYTHON, "-m", "omniadapt.train", *tasks, "--config", "tiny",
-                 "--cameras", "cam_high,cam_chest,cam_wrist", "--image-size", "120x160", "--chunk-size", "20",
-                 "--steps", str(self.args.steps), "--batch-size", "16", "--lr", "1e-3", "--seed", "0",
-                 "--out", ckpt, *spec["train"]], cwd=os.path.join(ROOT, "converters", "torch"))
+            # Side by side, each trainer's progress goes to its own log (interleaved it is unreadable).
+            with open(path[:-5] + ".train.log", "w") if self.args.jobs > 1 else open(os.devnull) as train_log:
+                run([PYTHON, "-m", "omniadapt.train", *tasks, "--config", "tiny",
+                     "--cameras", "cam_high,cam_chest,cam_wrist", "--image-size", "120x160", "--chunk-size", "20",
+                     "--steps", str(self.args.steps), "--batch-size", "16", "--lr", "1e-3", "--seed", "0",
+                     "--threads", str(threads), "--out", ckpt, *spec["train"]], cwd=os.path.join(ROOT, "converters", "torch"),
+                    **({"stdout": train_log, "stderr": subprocess.STDOUT} if self.args.jobs > 1 else {}))
             seconds = time.monotonic() - start
+            log(f"trained {source} in {seconds:.0f} s")
             sam = "--attention" not in spec["train"] or spec["train"][spec["train"].index("--attention") + 1] in ("cbam", "spatial")
             run([PYTHON, "-m", "omniadapt.export", ckpt, onnx] + (["--spatial-attention"] if sam else []),
                 cwd=os.path.join(ROOT, "converters", "torch"), stdout=subprocess.DEVNULL)
@@ -147,6 +161,15 @@ class Experiments:
                 json.dump({"train_seconds": seconds, "steps": self.args.steps, "flags": spec["train"]}, f)
         with open(meta) as f:
             return path, json.load(f)
+
+    def train_all(self, names):
+        """Every model the rows need, --jobs at a time; their demonstrations recorded first."""
+        sources = list(dict.fromkeys(ROWS[n].get("same_model_as", n) for n in names))
+        for source in sources:
+            self.task_args(ROWS[source])  # records what is missing, one recording at a time
+        with concurrent.futures.ThreadPoolExecutor(self.args.jobs) as pool:
+            for _ in pool.map(lambda source: self.model(source, ROWS[source]), sources):
+                pass
 
     def evaluate(self, name, row, condition, trials):
         model, meta = self.model(name, row)
@@ -258,6 +281,9 @@ def main(argv=None):
     ap.add_argument("--episodes", type=int, default=None, help="demonstrations (default 50, quick 10)")
     ap.add_argument("--steps", type=int, default=None, help="training steps per row (default 3000, quick 300)")
     ap.add_argument("--trials", type=int, default=None, help="trials per cell (default 20 methods / 10 ablations, quick 2)")
+    ap.add_argument("--jobs", type=int, choices=(1, 2), default=2,
+                    help="rows trained side by side, each with 2/JOBS torch threads (default 2: 1.6x the "
+                         "training throughput of 1 on 2 cores)")
     ap.add_argument("--output-dir", default=os.path.join(ROOT, "build", "experiments"))
     ap.add_argument("--bin", default=os.path.join(ROOT, os.environ.get("OMNI_BUILD_DIR", "build"), "bin"),
                     help="where omni-robot and omni-convert are (default build/bin)")
@@ -280,6 +306,7 @@ def main(argv=None):
         commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
                                 text=True).stdout.strip()
         start = time.monotonic()
+        ex.train_all(ex.rows_to_run())
         for name in ex.rows_to_run():
             for c in conditions:
                 ex.evaluate(name, ROWS[name], c, ex.trials_for(ROWS[name]))

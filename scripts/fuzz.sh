@@ -8,12 +8,14 @@
 #   scripts/fuzz.sh all 30              # every target, 30 s each (what scripts/test.sh runs)
 #   scripts/fuzz.sh onnx_import 600     # one target, ten minutes
 #   scripts/fuzz.sh --list
+#   OMNI_FUZZ_SEED=1 scripts/fuzz.sh all 30   # a fixed mutation seed (CI's: the same inputs in
+#                                            #   the same order on every run, as far as time goes)
 # Ends with a table: executions, coverage (edges), features, corpus size, findings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 TARGETS=(model_file npy onnx_import config realman_reply inspire_frame linkerhand_can episode_file)
-usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
 case "${1:-}" in
   -h|--help|"") usage; [ -n "${1:-}" ]; exit $? ;;
   --list) printf '%s\n' "${TARGETS[@]}"; exit 0 ;;
@@ -39,6 +41,8 @@ export ASAN_OPTIONS=fast_unwind_on_malloc=0 UBSAN_OPTIONS=print_stacktrace=1
 export LSAN_OPTIONS="suppressions=$ROOT/tests/sanitizers/lsan.supp"
 summary=()
 failed=0
+seed=()
+[ -n "${OMNI_FUZZ_SEED:-}" ] && seed=(-seed="$OMNI_FUZZ_SEED")
 for t in "${targets[@]}"; do
   corpus="$BUILD/corpus/$t" crashes="$BUILD/crashes/$t" log="$BUILD/logs/$t.log"
   mkdir -p "$corpus" "$crashes" "$(dirname "$log")"
@@ -47,7 +51,7 @@ for t in "${targets[@]}"; do
   # -rss_limit_mb: a hostile input that makes us allocate gigabytes is a finding too.
   set +e
   "$BUILD/fuzz/${t}_fuzz" "$corpus" "tests/fuzz/corpus/$t" -max_total_time="$SECONDS_EACH" -timeout=10 \
-    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$crashes/" > "$log" 2>&1
+    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$crashes/" "${seed[@]}" > "$log" 2>&1
   rc=$?
   set -e
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

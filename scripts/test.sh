@@ -34,7 +34,7 @@ fi
 
 if [ "${OMNI_FUZZ_SECONDS:-30}" != 0 ]; then
   echo "== libFuzzer: every fuzz target for ${OMNI_FUZZ_SECONDS:-30} s (scripts/fuzz.sh)"
-  ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
+  OMNI_FUZZ_SEED=${OMNI_FUZZ_SEED:-1} ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
 fi
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""Soak run: `omni-robot run` on the fake Realman arm and Inspire hand (omni-fake-devices),
-with a device fault every few seconds, for MINUTES. Reports the app's resident memory over
+"""Soak run: `omni-robot run` on the fake Realman arm, Inspire hand and network camera
+(omni-fake-devices), with a device fault every few seconds, for MINUTES. Reports the app's resident memory over
 time (its growth after warm-up), the loop's deadline misses, and a table of every fault:
 whether it made the loop hold and whether the loop recovered (moving again, reconnected
 where the link was lost) before the next one. Run through scripts/soak.sh.
@@ -10,9 +10,12 @@ where the link was lost) before the next one. Run through scripts/soak.sh.
 
 The faults cycle through what the fakes can do: the arm's TCP link dropped, stalled
 (silent), speaking garbage and writing each reply in two TCP segments; the hand silent, one
-corrupted reply, replies split in two writes, and line noise between frames. A stall, garbage, silence and noise last until the
-matching "resume"/"normal" a third of a period later, which leaves the loop the rest of the
-period (reconnect backoff included) to recover. The policy: --model, else the demo's
+corrupted reply, replies split in two writes, and line noise between frames; the wrist
+camera (an MJPEG stream, source "stream", in place of the synthetic wrist view) stalled and
+dropped. A stall, garbage, silence and noise last until the matching "resume"/"normal" a
+third of a period later, which leaves the loop the rest of the period (reconnect backoff
+included) to recover. The camera faults come early in the cycle, so a one-minute run has
+both. The policy: --model, else the demo's
 (build/demo/omniadapt_demo.omni), else a throwaway one trained for a few steps here (its
 actions do not matter; the loop's work does).
 
@@ -38,8 +41,9 @@ ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 PYTHON = "/usr/bin/python3"
 CONFIG = os.path.join(ROOT, "apps", "robot", "configs", "realman_inspire_fake.yaml")
 # (fault, the command that ends it, or None when it ends by itself)
-FAULTS = [("drop", None), ("stall", "resume"), ("silent", "normal"), ("garbage", "resume"),
-          ("corrupt", None), ("split", "normal"), ("split-arm", "resume"), ("noise", "normal")]
+FAULTS = [("drop", None), ("camera-stall", "camera-resume"), ("stall", "resume"), ("silent", "normal"),
+          ("garbage", "resume"), ("camera-drop", None), ("corrupt", None), ("split", "normal"),
+          ("split-arm", "resume"), ("noise", "normal")]
 PROGRESS = re.compile(r"^\s*([\d.]+) s\s+commands (\d+)\s+holds (\d+)\s+link losses (\d+)\s+reconnects (\d+)")
 
 
@@ -130,9 +134,13 @@ def main(argv=None):
         if not model:
             model = demo if os.path.exists(demo) else throwaway_model(args.bin, work)
         link = os.path.join(work, "inspire")
-        port = 20000 + os.getpid() % 20000
+        port = 20000 + 2 * (os.getpid() % 10000)
+        camera_port = port + 1
         fakes = subprocess.Popen([os.path.join(args.bin, "omni-fake-devices"), "--realman-port", str(port),
-                                  "--inspire-link", link], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+                                  "--inspire-link", link, "--camera-port", str(camera_port)],
+                                 stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+        wrist = (f"{{name: cam_wrist, source: stream, url: 'http://127.0.0.1:{camera_port}/stream.mjpg', "
+                 "width: 160, height: 120}")
         hogs = []
         try:
             if args.cpu_hog:
@@ -145,6 +153,7 @@ def main(argv=None):
                 + (f", {len(hogs)} CPU hogs" if hogs else "") + f", realtime priority {args.realtime_priority}, policy {model}")
             app = subprocess.Popen([os.path.join(args.bin, "omni-robot"), "run", "--config", CONFIG,
                                     "--set", f"robot.limbs[0].port={port}", "--set", f"robot.limbs[1].device={link}",
+                                    "--set", f"cameras[2]={wrist}",
                                     "--set", f"policy.model={model}", "--set", "outputs.video=false",
                                     "--set", "outputs.snapshot_every=0", "--set",
                                     f"loop.realtime_priority={args.realtime_priority}", "--duration", str(seconds),
@@ -224,10 +233,10 @@ def main(argv=None):
     print("deadline misses: " + ", ".join(f"{n} {m}" for n, m in misses.items()))
     print(f"holds: link lost {counters['holds_robot_link_lost']:.0f}, no fresh action "
           f"{counters['holds_no_fresh_action']:.0f}; link losses {counters['link_losses']:.0f}, "
-          f"reconnects {counters['reconnects']:.0f}")
-    print(f"\n{'t s':>7}  {'fault':8} {'holds':>5} {'losses':>6} {'reconn':>6}  verdict")
+          f"reconnects {counters['reconnects']:.0f}; camera errors {counters['camera_errors']:.0f}")
+    print(f"\n{'t s':>7}  {'fault':12} {'holds':>5} {'losses':>6} {'reconn':>6}  verdict")
     for r in rows:
-        print(f"{r['t']:7.1f}  {r['fault']:8} {r.get('holds', '-'):>5} {r.get('link_losses', '-'):>6} "
+        print(f"{r['t']:7.1f}  {r['fault']:12} {r.get('holds', '-'):>5} {r.get('link_losses', '-'):>6} "
               f"{r.get('reconnects', '-'):>6}  {r['verdict']}")
     bad = [r for r in rows if r["verdict"] == "NOT RECOVERED"]
     log(f"soak: {len(rows)} faults, {len(bad)} not recovered; {os.path.join(out, 'soak.json')}")

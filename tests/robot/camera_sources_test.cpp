@@ -1,6 +1,7 @@
 // The camera sources: video files and image folders written here, loop on and off, the end
 // of a source; a missing V4L2 device; a live camera closed by a failed grab and reopened with
-// backoff; the synthetic camera over the shared scene.
+// backoff; a network (MJPEG over HTTP) camera that stalls and drops, against the fake one;
+// the synthetic camera over the shared scene.
 #include "camera/camera.h"
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include "camera/reopening_camera.h"
 #include "camera/synthetic_scene.h"
 #include "core/clock.h"
+#include "fakes/fake_mjpeg_camera.h"
 #include "test_files.h"
 
 namespace omni::robot {
@@ -125,6 +127,68 @@ TEST(V4l2Camera, AMissingDeviceIsAClearError) {
     EXPECT_NE(message.find("cam_high"), std::string::npos) << message;
   }
   EXPECT_THROW(open("{name: cam_high, source: v4l2, device: /dev/video99, fourcc: YUV}"), ConfigError);
+}
+
+std::string stream_yaml(const fakes::FakeMjpegCamera& fake, int width = 160, const std::string& read_timeout_s = "0.3") {
+  return "{name: cam_wrist, source: stream, url: '" + fake.url() + "', width: " + std::to_string(width) +
+         ", height: 120, read_timeout_s: " + read_timeout_s + ", reconnect_initial_s: 0.1, reconnect_max_s: 0.2}";
+}
+
+// Grabs until one throws (frames the stream had buffered come first); at most `tries`.
+bool throws_within(Camera& camera, Frame& frame, Nanos now, int tries) {
+  for (int i = 0; i < tries; ++i) {
+    try {
+      camera.grab(now, frame);
+    } catch (const omni::Error&) {
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(StreamCamera, ReadsAnMjpegStreamAndComesBackAfterAStallAndADrop) {
+  fakes::FakeMjpegCamera fake;
+  std::unique_ptr<Camera> camera = open(stream_yaml(fake));
+  constexpr Nanos s = 1'000'000'000;
+  Frame frame;
+  ASSERT_TRUE(camera->grab(0, frame));
+  EXPECT_EQ(frame.bgr.cols, 160);
+  EXPECT_EQ(frame.bgr.rows, 120);
+  EXPECT_EQ(frame.bgr.type(), CV_8UC3);
+  const cv::Mat first = frame.bgr.clone();
+  ASSERT_TRUE(camera->grab(0, frame));
+  EXPECT_GT(cv::norm(first, frame.bgr, cv::NORM_L1), 0) << "consecutive frames of the stream are the same picture";
+
+  fake.stall(true);  // the connection stays open, nothing arrives: read_timeout_s ends the wait
+  EXPECT_TRUE(throws_within(*camera, frame, 1 * s, 100)) << "a stalled stream kept delivering";
+  fake.stall(false);
+  ASSERT_TRUE(camera->grab(2 * s, frame)) << "reopened after the backoff";
+  EXPECT_EQ(fake.connections(), 2u);
+
+  fake.drop_clients();  // the camera went away: the stream ends
+  EXPECT_TRUE(throws_within(*camera, frame, 3 * s, 100)) << "a dropped stream kept delivering";
+  ASSERT_TRUE(camera->grab(4 * s, frame));
+  EXPECT_EQ(fake.connections(), 3u);
+}
+
+TEST(StreamCamera, AWrongSizeOrAnUnreachableStreamIsAClearError) {
+  fakes::FakeMjpegCamera fake;
+  std::unique_ptr<Camera> camera = open(stream_yaml(fake, 320));
+  Frame frame;
+  try {
+    camera->grab(0, frame);
+    FAIL() << "a 160x120 stream passed as 320x120";
+  } catch (const omni::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not 320x120"), std::string::npos) << e.what();
+  }
+  try {
+    open("{name: cam_wrist, source: stream, url: 'http://127.0.0.1:1/stream.mjpg'}");
+    FAIL() << "opened a stream nobody serves";
+  } catch (const omni::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cam_wrist"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1:1"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(open(stream_yaml(fake, 160, "0")), ConfigError);
 }
 
 TEST(CameraRegistry, UnknownSourcesAndKeysAreConfigErrors) {

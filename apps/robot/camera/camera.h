@@ -1,6 +1,7 @@
-// A source of frames for one view: a V4L2 device, a video file, an image folder, an ACT
-// HDF5 episode or the synthetic scene. Sources register by name ("v4l2", "video", "images",
-// "hdf5", "synthetic") and are built from the config's cameras[i] mapping.
+// A source of frames for one view: a V4L2 device, a network stream (MJPEG over HTTP, RTSP),
+// a video file, an image folder, an ACT HDF5 episode or the synthetic scene. Sources
+// register by name ("v4l2", "stream", "video", "images", "hdf5", "synthetic") and are built
+// from the config's cameras[i] mapping.
 #pragma once
 
 #include <functional>

@@ -13,7 +13,8 @@ PACKAGES=(
   nlohmann-json3-dev
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib
-  # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes, clang's OpenMP
+  # scripts/fuzz.sh and test.sh's ThreadSanitizer run: clang, libFuzzer, the sanitizer runtimes,
+  # clang's OpenMP (libomp, with Archer for ThreadSanitizer)
   clang libclang-rt-14-dev libomp-dev
 )
 

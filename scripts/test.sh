@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite with ctest, then again built
-# with AddressSanitizer + UndefinedBehaviorSanitizer; fuzzes every libFuzzer target for a
-# bounded time (scripts/fuzz.sh); then cross-builds the runtime, kernels and their tests for
-# aarch64 and runs them under qemu-aarch64.
+# with AddressSanitizer + UndefinedBehaviorSanitizer, and its threaded tests (ctest label
+# "threaded") built with ThreadSanitizer; fuzzes every libFuzzer target for a bounded time
+# (scripts/fuzz.sh); then cross-builds the runtime, kernels and their tests for aarch64 and
+# runs them under qemu-aarch64.
 #   ./scripts/test.sh               # everything
 #   ./scripts/test.sh -R Conv       # extra arguments go to both ctest runs
 #   OMNI_SKIP_AARCH64=1 ./scripts/test.sh
-#   OMNI_SKIP_SANITIZERS=1 ./scripts/test.sh   # no AddressSanitizer + UBSan build and run
+#   OMNI_SKIP_SANITIZERS=1 ./scripts/test.sh   # no sanitizer builds and runs (ASan + UBSan, TSan)
 #   OMNI_FUZZ_SECONDS=30 ./scripts/test.sh     # libFuzzer time per fuzz target (0: no fuzzing)
 #   OMNI_SLOW_TESTS=1 ./scripts/test.sh   # also the tests labelled slow (480x640 parity, ~12 min)
 set -euo pipefail
@@ -30,6 +31,19 @@ if [ "${OMNI_SKIP_SANITIZERS:-0}" != 1 ]; then
   ASAN_OPTIONS=fast_unwind_on_malloc=0 LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp" \
     UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE slow -E '^parity[.]full_size' "$@"
+
+  echo "== ThreadSanitizer: the threaded tests (loop stages, drivers end to end, kernels and the policy at 2-4 threads)"
+  # clang, for its OpenMP runtime: libomp's tool interface lets Archer (libarcher.so, from
+  # libomp-14-dev) tell ThreadSanitizer what OpenMP's barriers and tasks synchronize; the
+  # runtime itself is not instrumented, so its own accesses are ignored
+  # (ignore_noninstrumented_modules). No suppressions.
+  CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOMNI_SANITIZE=thread \
+    -DOMNI_BUILD_BENCH=OFF > /dev/null
+  cmake --build build-tsan -j "$(nproc)" --target omni_threaded_tests
+  archer="$(dirname "$(readlink -f "$(command -v clang)")")/../lib/libarcher.so"
+  [ -f "$archer" ] || { echo "test.sh: no $archer (Debian's libomp-14-dev has it)" >&2; exit 1; }
+  OMP_TOOL_LIBRARIES="$archer" TSAN_OPTIONS="halt_on_error=1 ignore_noninstrumented_modules=1" \
+    ctest --test-dir build-tsan --output-on-failure -j "$(nproc)" -L threaded "$@"
 fi
 
 if [ "${OMNI_FUZZ_SECONDS:-30}" != 0 ]; then

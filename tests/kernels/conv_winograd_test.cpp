@@ -9,7 +9,7 @@
 //   |winograd - reference| <= (128 + C) u S
 // Measured (this test, AVX2 and AVX-512): at most ~50 u S for C = 1 ... 300; the C term
 // leaves room for the slow growth of worst cases with the sum's length.
-// Determinism: 1 and 2 threads, and two runs of one prepared kernel, agree bitwise.
+// Determinism: 1, 2, 3 and 4 threads, and two runs of one prepared kernel, agree bitwise.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -123,9 +123,12 @@ void expect_case(const WinoCase& p, uint32_t seed) {
     const kernels::Kernel* kernel = find_kernel(c.op, winograd_name(c, isa));
     ASSERT_NE(kernel, nullptr) << winograd_name(c, isa) << " not registered";
     const std::vector<float> one = run_direct(*kernel, c, 1);
-    const std::vector<float> two = run_direct(*kernel, c, 2);
     ASSERT_EQ(one.size(), expected.size());
-    EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(float)), 0) << "1 and 2 threads differ";
+    for (int threads = 2; threads <= kMaxTestThreads; ++threads) {
+      const std::vector<float> many = run_direct(*kernel, c, threads);
+      EXPECT_EQ(std::memcmp(one.data(), many.data(), one.size() * sizeof(float)), 0)
+          << "1 and " << threads << " threads differ";
+    }
     size_t bad = 0;
     for (size_t i = 0; i < one.size(); ++i) {
       const double err = std::fabs(static_cast<double>(one[i]) - expected[i]);

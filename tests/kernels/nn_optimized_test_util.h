@@ -45,9 +45,11 @@ inline void expect_within(const NodeCase& c, const std::string& variant, const s
     EXPECT_NE(kernel.find(std::string(kernels::isa_name(isa))), std::string::npos) << "chose " << kernel;
     EXPECT_NE(kernel.find(variant), std::string::npos) << "chose " << kernel << ", expected a " << variant << " kernel";
     const std::vector<Tensor> one = c.make().run(num_outputs, fastest(1));
-    const std::vector<Tensor> two = c.make().run(num_outputs, fastest(2));
-    for (size_t o = 0; o < num_outputs; ++o)
-      EXPECT_EQ(one[o].bytes, two[o].bytes) << "1 and 2 threads differ, output " << o;
+    for (int threads = 2; threads <= kMaxTestThreads; ++threads) {
+      const std::vector<Tensor> many = c.make().run(num_outputs, fastest(threads));
+      for (size_t o = 0; o < num_outputs; ++o)
+        EXPECT_EQ(one[o].bytes, many[o].bytes) << "1 and " << threads << " threads differ, output " << o;
+    }
     const std::vector<float> actual = one[output].values<float>();
     ASSERT_EQ(actual.size(), expected.size());
     size_t bad = 0;

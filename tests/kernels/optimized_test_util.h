@@ -2,8 +2,8 @@
 // ISA this CPU runs (the cap of cpu_features.h forces each path):
 //   - the expected optimized kernel is the one chosen (so the test exercises it);
 //   - its outputs are within the tolerance of the reference's;
-//   - 1 and 2 threads give bitwise identical outputs (OpTest::run itself checks that two
-//     runs of one session agree bitwise, after poisoning the outputs).
+//   - 1, 2, 3 and 4 threads give bitwise identical outputs (OpTest::run itself checks that
+//     two runs of one session agree bitwise, after poisoning the outputs).
 //
 // Tolerance. Every optimized kernel here is a sum of K products (a GEMM), accumulated in the
 // reference's k order but with fused multiply-adds and, where noted, an epilogue of bias /
@@ -94,6 +94,9 @@ struct NodeCase {
   }
 };
 
+// The thread counts every optimized kernel is checked at against 1 thread: 2 to this.
+inline constexpr int kMaxTestThreads = 4;
+
 inline SessionOptions fastest(int threads) {
   SessionOptions o;
   o.threads = threads;
@@ -122,8 +125,9 @@ inline void expect_matches_reference(const NodeCase& c, int64_t k, const std::st
     EXPECT_NE(kernel.find(std::string(kernels::isa_name(isa))), std::string::npos) << "chose " << kernel;
     EXPECT_NE(kernel.find(variant), std::string::npos) << "chose " << kernel << ", expected a " << variant << " kernel";
     const Tensor one = c.make().run(1, fastest(1))[0];
-    const Tensor two = c.make().run(1, fastest(2))[0];
-    EXPECT_EQ(one.bytes, two.bytes) << "1 and 2 threads differ";
+    for (int threads = 2; threads <= kMaxTestThreads; ++threads) {
+      EXPECT_EQ(one.bytes, c.make().run(1, fastest(threads))[0].bytes) << "1 and " << threads << " threads differ";
+    }
     const std::vector<float> actual = one.values<float>();
     ASSERT_EQ(actual.size(), expected.size());
     size_t bad = 0;

@@ -1,7 +1,10 @@
 // The committed golden vectors (tests/golden/omniadapt_tiny, both variants) through the
 // converter library and the runtime, with the reference kernels and with the fastest ones:
-// two tasks, an unseen embedding, three adapt-mode runs and a frozen run after them.
+// two tasks, an unseen embedding, three adapt-mode runs and a frozen run after them; and the
+// fastest kernels at 1, 2, 3 and 4 threads, every output bitwise the same.
 #include <gtest/gtest.h>
+
+#include <cstring>
 
 #include "policy_parity.h"
 
@@ -40,6 +43,28 @@ INSTANTIATE_TEST_SUITE_P(Variants, GoldenParity,
                            return std::string(info.param.variant) +
                                   (info.param.kernels == KernelChoice::kReference ? "_reference" : "_fastest");
                          });
+
+TEST(GoldenParityThreads, EveryOutputIsBitwiseTheSameAtOneToFourThreads) {
+  for (const char* variant : {"act", "hit"}) {
+    PolicyOptions options;
+    options.session.kernels = KernelChoice::kFastest;
+    options.session.threads = 1;
+    const PolicyReport one = check_policy(OMNI_GOLDEN_DIR, variant, options);
+    for (int threads = 2; threads <= 4; ++threads) {
+      options.session.threads = threads;
+      const PolicyReport many = check_policy(OMNI_GOLDEN_DIR, variant, options);
+      ASSERT_EQ(many.comparisons.size(), one.comparisons.size());
+      for (size_t i = 0; i < one.comparisons.size(); ++i) {
+        const std::vector<float>& a = one.comparisons[i].ours;
+        const std::vector<float>& b = many.comparisons[i].ours;
+        ASSERT_FALSE(a.empty()) << describe(one.comparisons[i]);
+        ASSERT_EQ(a.size(), b.size());
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0)
+            << variant << " " << one.comparisons[i].name << ": 1 and " << threads << " threads differ";
+      }
+    }
+  }
+}
 
 }  // namespace
 }  // namespace omni::parity

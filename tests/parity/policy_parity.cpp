@@ -53,6 +53,7 @@ Comparison compare(const std::string& name, const TensorView& out, const NpyArra
     return c;
   }
   const auto ours = out.values<const float>();
+  c.ours.assign(ours.begin(), ours.end());
   const float* ref = reinterpret_cast<const float*>(expected.data.data()) + index * ours.size();
   double largest = 0;
   for (size_t i = 0; i < ours.size(); ++i) {

@@ -25,6 +25,7 @@ struct Comparison {
   double bound = 0;          // 1e-4 * max(1, max |expected|)
   std::string problem;       // a shape/dtype mismatch; empty if the values were compared
   bool required = true;      // false: reported only (see PolicyOptions::attention_required)
+  std::vector<float> ours;   // the runtime's output (empty on a shape/dtype mismatch)
 
   bool passed() const { return problem.empty() && max_abs_error <= bound; }
 };

@@ -17,6 +17,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 option(OMNI_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(OMNI_BUILD_APPS "Build the command-line tools" ON)
 option(OMNI_BUILD_BENCH "Build the Google Benchmark suites (bench/)" ON)
+option(OMNI_BUILD_PYTHON "Build the Python package omni (runtime/python; not in sanitizer or cross builds)" ON)
 # A sanitizer build (scripts/test.sh makes one): OMNI_SANITIZE=address,undefined compiles and
 # links everything with -fsanitize=...; any report fails the test that triggered it.
 set(OMNI_SANITIZE "" CACHE STRING "Sanitizers for every target (e.g. address,undefined); empty: none")
@@ -61,6 +62,13 @@ add_library(omni SHARED
   $<TARGET_OBJECTS:omni_runtime>)
 target_link_libraries(omni PUBLIC omni_runtime_headers PRIVATE flatbuffers::flatbuffers ZLIB::ZLIB OpenMP::OpenMP_CXX)
 target_link_libraries(omni PUBLIC omni_kernels_headers omni_graph_headers)
+
+# The library (and, with it, the Python package) for `cmake --install`.
+install(TARGETS omni LIBRARY DESTINATION lib)
+# A sanitizer's runtime would have to be preloaded into the interpreter: no Python package there.
+if(OMNI_BUILD_PYTHON AND NOT OMNI_SANITIZE AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(runtime/python)
+endif()
 
 if(OMNI_BUILD_APPS)
   add_subdirectory(converters)

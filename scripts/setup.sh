@@ -11,6 +11,7 @@ PACKAGES=(
   libeigen3-dev libflatbuffers-dev flatbuffers-compiler zlib1g-dev
   libopencv-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev libhdf5-dev
   nlohmann-json3-dev
+  pybind11-dev python3-dev   # the Python package omni (runtime/python)
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib
   # scripts/fuzz.sh and test.sh's ThreadSanitizer run: clang, libFuzzer, the sanitizer runtimes,

@@ -148,5 +148,14 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(torch.reference_policy PROPERTIES LABELS python TIMEOUT 900)
 endif()
 
+# The Python package omni (runtime/python): Session against the goldens and omni-run, the
+# LeRobot-style policy wrapper, omni.replay against omni-robot replay (tests/python).
+if(TARGET omni_python AND TARGET omni-run AND TARGET omni-robot AND TARGET omni-convert)
+  add_test(NAME python.omni_package
+           COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/python -t ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.omni_package PROPERTIES LABELS python TIMEOUT 300
+                       ENVIRONMENT "OMNI_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};OMNI_PYTHON=${CMAKE_BINARY_DIR}/python")
+endif()
+
 # The fuzz targets' seed corpora and regressions, replayed (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)

@@ -38,8 +38,8 @@ void infer_dropout(InferContext& ctx) {
                   std::string("training_mode is true with ") +
                       (!ctx.has_input(1) ? "the default ratio 0.5"
                                          : ctx.input(1).is_constant() ? "a non-zero ratio" : "a ratio given at run time") +
-                      ": training dropout drops values at random; only a constant ratio of 0 (nothing dropped) "
-                      "converts (export in eval mode, or with dropout 0)");
+                      ": not supported (training dropout drops values at random); only a constant ratio of 0 "
+                      "(nothing dropped) converts (export in eval mode, or with dropout 0)");
     }
   }
   ctx.set_output(0, ctx.input_dtype(0), ctx.input_shape(0));

@@ -179,6 +179,21 @@ TEST(OnnxOpset, DropoutRatioAttributeBecomesAConstantInput) {
   EXPECT_EQ(run(g, {1, 2, 3})[0], (std::vector<float>{1, 2, 3}));  // inference: identity
 }
 
+TEST(OnnxOpset, PadAttributesBecomeConstantInputs) {
+  OnnxModel m(10);
+  m.input("x", TensorProto::FLOAT, {2, 2});
+  auto& n = m.node("Pad", {"x"}, {"y"});
+  attr_ints(n, "pads", {0, 1, 1, 0});
+  attr_float(n, "value", 5.0f);
+  attr_string(n, "mode", "constant");
+  m.output("y");
+  const graph::Graph g = convert_model(m.proto);
+  ASSERT_EQ(g.nodes[0].inputs.size(), 3u);
+  EXPECT_EQ(constant_ints(g, g.nodes[0].inputs[1]), (std::vector<int64_t>{0, 1, 1, 0}));
+  EXPECT_EQ(g.value(g.nodes[0].inputs[2]).constant->as<float>()[0], 5.0f);
+  EXPECT_EQ(run(g, {1, 2, 3, 4})[0], (std::vector<float>{5, 1, 2, 5, 3, 4, 5, 5, 5}));
+}
+
 TEST(OnnxOpset, SliceAttributesBecomeConstantInputs) {
   OnnxModel m(9);
   m.input("x", TensorProto::FLOAT, {2, 4});

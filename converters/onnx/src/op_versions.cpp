@@ -86,6 +86,17 @@ std::vector<graph::Node> upgrade_dropout(graph::Node node, int version, GraphBui
   return {std::move(node)};
 }
 
+// Pad before 11 takes pads and the constant value as attributes (Pad-1 called pads
+// "paddings": not taken).
+std::vector<graph::Node> upgrade_pad(graph::Node node, int version, GraphBuilder& b) {
+  if (version < 11) {
+    check(node.find_attr("pads") != nullptr, version_label(node, version) + ": has no 'pads' attribute");
+    move_attr_to_input(node, version, "pads", 1, b);
+    move_attr_to_input(node, version, "value", 2, b);
+  }
+  return {std::move(node)};
+}
+
 // Softmax, LogSoftmax and Hardmax before 13 flatten their input to 2-D at `axis` (default 1)
 // and normalize each row; from 13 on they work along the one `axis` (default -1). Along the
 // last axis both agree; otherwise Flatten + the op over axis 1 + Reshape back is the old one.
@@ -168,6 +179,7 @@ constexpr OpRule kRules[] = {
     {"ConstantOfShape", 9},
     {"Identity", 1},
     {"Dropout", 7, upgrade_dropout},
+    {"Pad", 2, upgrade_pad},
 };
 
 // The OmniAdapt policy's DABN (converters/torch/README.md, graph/ops/dabn.cpp).

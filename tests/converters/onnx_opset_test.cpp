@@ -194,6 +194,73 @@ TEST(OnnxOpset, PadAttributesBecomeConstantInputs) {
   EXPECT_EQ(run(g, {1, 2, 3, 4})[0], (std::vector<float>{5, 1, 2, 5, 3, 4, 5, 5, 5}));
 }
 
+// Add-6 (and Sub, Mul, Div, Pow before 7) with B [3] broadcast onto A [2, 3, 2] at axis 1:
+// B is reshaped to [3, 1] so that numpy broadcasting gives the legacy result.
+TEST(OnnxOpset, LegacyBroadcastWithAxisBecomesNumpyBroadcast) {
+  OnnxModel m(6);
+  m.input("a", TensorProto::FLOAT, {2, 3, 2});
+  set_floats(m.initializer("b"), {3}, {10, 20, 30});
+  auto& n = m.node("Add", {"a", "b"}, {"y"});
+  attr_int(n, "broadcast", 1);
+  attr_int(n, "axis", 1);
+  m.output("y");
+  const graph::Graph g = convert_model(m.proto);
+  const graph::Node& add = g.nodes.back();  // after the Reshape of B (folded when B is a constant)
+  EXPECT_EQ(add.op, "Add");
+  EXPECT_EQ(add.find_attr("broadcast"), nullptr);
+  EXPECT_EQ(g.value(add.inputs[1]).shape, (graph::Shape{3, 1}));
+  EXPECT_EQ(run(g, iota_floats(12))[0], (std::vector<float>{10, 11, 22, 23, 34, 35, 16, 17, 28, 29, 40, 41}));
+}
+
+TEST(OnnxOpset, LegacyBroadcastDefaultsToTheTrailingDimsAndNeedsBroadcastForOtherShapes) {
+  OnnxModel m(6);
+  m.input("a", TensorProto::FLOAT, {2, 2});
+  set_floats(m.initializer("b"), {2}, {1, -1});
+  attr_int(m.node("Mul", {"a", "b"}, {"y"}), "broadcast", 1);
+  m.output("y");
+  const graph::Graph g = convert_model(m.proto);
+  ASSERT_EQ(g.nodes.size(), 1u);  // already numpy's alignment
+  EXPECT_EQ(run(g, {1, 2, 3, 4})[0], (std::vector<float>{1, -2, 3, -4}));
+
+  OnnxModel strict(6);
+  strict.input("a", TensorProto::FLOAT, {2, 2});
+  set_floats(strict.initializer("b"), {2}, {1, -1});
+  strict.node("Sub", {"a", "b"}, {"y"});
+  strict.output("y");
+  try {
+    convert_model(strict.proto);
+    FAIL() << "Sub-6 broadcast without broadcast = 1";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("without broadcast = 1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(OnnxOpset, LegacyGemmAndVariadicAndBatchNormConvert) {
+  OnnxModel m(6);
+  m.input("x", TensorProto::FLOAT, {1, 2});
+  set_floats(m.initializer("w"), {2, 2}, {1, 0, 0, 1});
+  set_floats(m.initializer("c"), {2}, {0.5f, 0.25f});
+  attr_int(m.node("Gemm", {"x", "w", "c"}, {"g"}), "broadcast", 1);
+  m.node("Sum", {"g", "x"}, {"y"});
+  m.output("y");
+  EXPECT_EQ(run(convert_model(m.proto), {1, 2})[0], (std::vector<float>{2.5f, 4.25f}));
+
+  auto batch_norm = [](int64_t is_test, int64_t spatial) {
+    OnnxModel bn(6);
+    bn.input("x", TensorProto::FLOAT, {1, 2, 1, 1});
+    for (const char* name : {"scale", "bias", "mean", "var"}) set_floats(bn.initializer(name), {2}, {1, 1});
+    auto& n = bn.node("BatchNormalization", {"x", "scale", "bias", "mean", "var"}, {"y"});
+    attr_int(n, "is_test", is_test);
+    attr_int(n, "spatial", spatial);
+    attr_float(n, "epsilon", 0.0f);
+    bn.output("y");
+    return bn;
+  };
+  EXPECT_EQ(run(convert_model(batch_norm(1, 1).proto), {3, 5})[0], (std::vector<float>{3, 5}));  // (x - 1) / 1 + 1
+  EXPECT_THROW(convert_model(batch_norm(0, 1).proto), onnx_import::UnsupportedError);
+  EXPECT_THROW(convert_model(batch_norm(1, 0).proto), onnx_import::UnsupportedError);
+}
+
 TEST(OnnxOpset, SliceAttributesBecomeConstantInputs) {
   OnnxModel m(9);
   m.input("x", TensorProto::FLOAT, {2, 4});

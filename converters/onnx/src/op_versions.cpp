@@ -86,6 +86,82 @@ std::vector<graph::Node> upgrade_dropout(graph::Node node, int version, GraphBui
   return {std::move(node)};
 }
 
+// Version 1 of many ops carries consumed_inputs, an in-place hint of the old runtime with no
+// meaning for the result.
+void drop_consumed_inputs(graph::Node& node) { node.attrs.erase("consumed_inputs"); }
+
+// Ops whose legacy versions differ from the latest only in consumed_inputs and in requiring
+// equal input shapes (a subset of numpy broadcasting): Max, Min, Sum, Mean before 8.
+std::vector<graph::Node> upgrade_consumed_inputs(graph::Node node, int, GraphBuilder&) {
+  drop_consumed_inputs(node);
+  return {std::move(node)};
+}
+
+// Add, Sub, Mul, Div and Pow before 7 broadcast only when broadcast = 1, and then B alone,
+// onto A's dims from `axis` on (default: A's last dims, numpy's alignment). Numpy
+// broadcasting takes the same B once it is reshaped with ones after its dims for the rest
+// of A's; without broadcast the shapes must be equal, which numpy broadcasting agrees with.
+std::vector<graph::Node> upgrade_legacy_broadcast(graph::Node node, int version, GraphBuilder& b) {
+  if (version >= 7) return {std::move(node)};
+  drop_consumed_inputs(node);
+  const std::string label = version_label(node, version);
+  const bool broadcast = node.attr_int("broadcast", 0) != 0;
+  const bool has_axis = node.find_attr("axis") != nullptr;
+  const int64_t axis_attr = node.attr_int("axis", 0);
+  node.attrs.erase("broadcast");
+  node.attrs.erase("axis");
+  check(node.inputs.size() == 2 && node.inputs[0] != graph::kNoValue && node.inputs[1] != graph::kNoValue,
+        label + ": needs two inputs");
+  const graph::Shape a = b.inferred(node.inputs[0]).shape;
+  const graph::Shape bs = b.inferred(node.inputs[1]).shape;
+  if (!broadcast) {
+    check(a == bs, label + ": inputs of shapes " + graph::to_string(a) + " and " + graph::to_string(bs) +
+                       " without broadcast = 1 (this version broadcasts only when asked)");
+    return {std::move(node)};
+  }
+  const auto rank_a = static_cast<int64_t>(a.size()), rank_b = static_cast<int64_t>(bs.size());
+  check(rank_b <= rank_a, label + ": B " + graph::to_string(bs) + " has more dims than A " + graph::to_string(a));
+  const int64_t axis = has_axis ? graph::normalize_axis(axis_attr, rank_a, label) : rank_a - rank_b;
+  check(axis + rank_b <= rank_a, label + ": B " + graph::to_string(bs) + " does not fit A " + graph::to_string(a) +
+                                     " from axis " + std::to_string(axis));
+  for (int64_t i = 0; i < rank_b; ++i) {
+    check(bs[i] == a[axis + i] || bs[i] == 1, label + ": B " + graph::to_string(bs) + " does not match A " +
+                                                  graph::to_string(a) + " from axis " + std::to_string(axis));
+  }
+  if (axis + rank_b == rank_a) return {std::move(node)};
+  graph::Shape aligned = bs;
+  aligned.resize(static_cast<size_t>(rank_a - axis), 1);
+  const graph::ValueId reshaped = b.add_intermediate(node.name + "/aligned_b");
+  graph::Node reshape{"Reshape", node.name + "/align_b", {node.inputs[1], b.add_int64_constant(node.name + "/b_shape", aligned)},
+                      {reshaped}, {}};
+  node.inputs[1] = reshaped;
+  return {std::move(reshape), std::move(node)};
+}
+
+// Gemm before 7 has a broadcast attribute for C (0: C must be [M, N]); 7 always broadcasts C.
+std::vector<graph::Node> upgrade_gemm(graph::Node node, int version, GraphBuilder&) {
+  if (version < 7) node.attrs.erase("broadcast");
+  drop_consumed_inputs(node);
+  return {std::move(node)};
+}
+
+// BatchNormalization before 9: is_test (before 7; 0 asks for training statistics) and
+// spatial (1, the default: one mean per channel, as from 9 on; 0: per element).
+std::vector<graph::Node> upgrade_batch_norm(graph::Node node, int version, GraphBuilder&) {
+  if (version >= 9) return {std::move(node)};
+  const std::string label = version_label(node, version);
+  drop_consumed_inputs(node);
+  if (version < 7 && node.attr_int("is_test", 0) == 0) {
+    throw UnsupportedError(label + ": is_test = 0 (training mode) is not supported: export in eval mode");
+  }
+  if (node.attr_int("spatial", 1) == 0) {
+    throw UnsupportedError(label + ": spatial = 0 (statistics per element, not per channel) is not supported");
+  }
+  node.attrs.erase("is_test");
+  node.attrs.erase("spatial");
+  return {std::move(node)};
+}
+
 // Pad before 11 takes pads and the constant value as attributes (Pad-1 called pads
 // "paddings": not taken).
 std::vector<graph::Node> upgrade_pad(graph::Node node, int version, GraphBuilder& b) {
@@ -123,8 +199,8 @@ std::vector<graph::Node> upgrade_softmax_2d(graph::Node node, int version, Graph
 }
 
 // The core op set (see issue 2). Ops with a oldest_version > 1 had legacy versions whose
-// semantics we do not rewrite (consumed_inputs, the broadcast/axis attributes of binary ops
-// before 7, BatchNormalization's spatial before 9, Concat's optional axis before 4, ...).
+// semantics we do not rewrite (Concat's optional axis before 4, Reshape's shape attribute
+// before 5, the activations' consumed_inputs before 6, ...).
 constexpr OpRule kRules[] = {
     {"Relu", 6},
     {"LeakyRelu", 6},
@@ -137,19 +213,19 @@ constexpr OpRule kRules[] = {
     {"Neg", 6},
     {"Reciprocal", 6},
     {"Sqrt", 6},
-    {"Pow", 7},
-    {"Add", 7},
-    {"Sub", 7},
-    {"Mul", 7},
-    {"Div", 7},
+    {"Pow", 1, upgrade_legacy_broadcast},
+    {"Add", 1, upgrade_legacy_broadcast},
+    {"Sub", 1, upgrade_legacy_broadcast},
+    {"Mul", 1, upgrade_legacy_broadcast},
+    {"Div", 1, upgrade_legacy_broadcast},
     {"Equal", 7},
-    {"Min", 8},
-    {"Max", 8},
-    {"Sum", 8},
-    {"Mean", 8},
+    {"Min", 1, upgrade_consumed_inputs},
+    {"Max", 1, upgrade_consumed_inputs},
+    {"Sum", 1, upgrade_consumed_inputs},
+    {"Mean", 1, upgrade_consumed_inputs},
     {"Clip", 6, upgrade_clip},
     {"Conv", 1},
-    {"BatchNormalization", 9},
+    {"BatchNormalization", 1, upgrade_batch_norm},
     {"MaxPool", 1},
     {"AveragePool", 1},
     {"GlobalAveragePool", 1},
@@ -162,7 +238,7 @@ constexpr OpRule kRules[] = {
     {"Hardmax", 1, upgrade_softmax_2d},
     {"LayerNormalization", 17},
     {"MatMul", 1},
-    {"Gemm", 7},
+    {"Gemm", 1, upgrade_gemm},
     {"Transpose", 1},
     {"Reshape", 5},
     {"Flatten", 1},

@@ -30,6 +30,19 @@ class TinyDecoder(torch.nn.Module):
         return self.head(self.decoder(tgt, memory))
 
 
+class RecurrentHead(torch.nn.Module):
+    """A robomimic-style BC-RNN head: a 2-layer recurrent net over a feature sequence, then a
+    linear layer on every step (GRU: PyTorch exports linear_before_reset = 1)."""
+
+    def __init__(self, cell, features=12, hidden=16, bidirectional=False):
+        super().__init__()
+        self.rnn = cell(features, hidden, num_layers=2, batch_first=True, bidirectional=bidirectional)
+        self.head = torch.nn.Linear(hidden * (2 if bidirectional else 1), 7)
+
+    def forward(self, x):
+        return self.head(self.rnn(x)[0])
+
+
 def export(name, model, inputs, out_dir, opset=17):
     model.eval()
     with torch.no_grad():
@@ -64,6 +77,9 @@ def main():
     export("resnet18", resnet, {"input": torch.rand(1, 3, 224, 224) * 2 - 1}, out_dir)
 
     export("transformer_decoder", TinyDecoder(), {"memory": torch.randn(1, 20, 64)}, out_dir)
+    export("lstm_head", RecurrentHead(torch.nn.LSTM), {"features": torch.randn(2, 9, 12)}, out_dir)
+    export("gru_head_bidirectional", RecurrentHead(torch.nn.GRU, bidirectional=True),
+           {"features": torch.randn(2, 9, 12)}, out_dir)
 
 
 if __name__ == "__main__":

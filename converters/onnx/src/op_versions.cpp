@@ -256,6 +256,8 @@ constexpr OpRule kRules[] = {
     {"Identity", 1},
     {"Dropout", 7, upgrade_dropout},
     {"Pad", 2, upgrade_pad},
+    {"LSTM", 7},  // 14 added the layout attribute (default 0, as 7 computes)
+    {"GRU", 7},
 };
 
 // The OmniAdapt policy's DABN (converters/torch/README.md, graph/ops/dabn.cpp).

@@ -1,5 +1,6 @@
 // BatchNormalization, inference form (ONNX opset 15): Y = scale * (X - mean) / sqrt(var + epsilon) + B
-// per channel (dim 1). Training mode and its running-statistics outputs are rejected.
+// per channel (dim 1). Training mode is rejected here; the ONNX converter lowers it to other ops
+// when only Y is read (converters/onnx/src/op_versions.cpp, lower_training_batch_norm).
 #include "omni/graph/op_schema.h"
 
 namespace omni::graph {

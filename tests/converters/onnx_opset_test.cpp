@@ -261,6 +261,34 @@ TEST(OnnxOpset, LegacyGemmAndVariadicAndBatchNormConvert) {
   EXPECT_THROW(convert_model(batch_norm(1, 0).proto), onnx_import::UnsupportedError);
 }
 
+// BatchNormalization-15 in training mode: Y from the batch's statistics, the running
+// statistics outputs unread; read ones are refused.
+TEST(OnnxOpset, TrainingBatchNormWithUnreadStatisticsNormalizesWithTheBatch) {
+  const auto model = [](bool read_statistics) {
+    OnnxModel m(15);
+    m.input("x", TensorProto::FLOAT, {2, 2, 1, 2});
+    set_floats(m.initializer("scale"), {2}, {2, 1});
+    set_floats(m.initializer("bias"), {2}, {0, 10});
+    set_floats(m.initializer("mean"), {2}, {100, 100});  // ignored: training mode uses the batch's
+    set_floats(m.initializer("var"), {2}, {100, 100});
+    auto& n = m.node("BatchNormalization", {"x", "scale", "bias", "mean", "var"}, {"y", "running_mean", "running_var"});
+    attr_int(n, "training_mode", 1);
+    attr_float(n, "epsilon", 0.0f);
+    m.output("y");
+    if (read_statistics) m.output("running_mean");
+    return m;
+  };
+  // Channel 0 holds 1, 3, 5, 7 (mean 4, variance 5), channel 1 holds 2, 2, 2, 6 (mean 3, variance 3).
+  const std::vector<float> y = run(convert_model(model(false).proto), {1, 3, 2, 2, 5, 7, 2, 6})[0];
+  const std::vector<float> x = {1, 3, 2, 2, 5, 7, 2, 6};
+  for (size_t i = 0; i < 8; ++i) {
+    const bool c0 = (i / 2) % 2 == 0;
+    const double expected = c0 ? 2 * (x[i] - 4) / std::sqrt(5.0) : (x[i] - 3) / std::sqrt(3.0) + 10;
+    EXPECT_NEAR(y[i], expected, 1e-5) << i;
+  }
+  EXPECT_THROW(convert_model(model(true).proto), onnx_import::UnsupportedError);
+}
+
 TEST(OnnxOpset, SliceAttributesBecomeConstantInputs) {
   OnnxModel m(9);
   m.input("x", TensorProto::FLOAT, {2, 4});

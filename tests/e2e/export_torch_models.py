@@ -43,13 +43,29 @@ class RecurrentHead(torch.nn.Module):
         return self.head(self.rnn(x)[0])
 
 
-def export(name, model, inputs, out_dir, opset=17):
-    model.eval()
+class TrainModeBlock(torch.nn.Module):
+    """Conv, BatchNorm, ReLU and Dropout(0), exported from train mode (TrainingMode.PRESERVE):
+    BatchNormalization with training_mode = 1 (batch statistics, running-statistics outputs
+    nobody reads) and Dropout with training_mode true and ratio 0."""
+
+    def __init__(self):
+        super().__init__()
+        self.conv = torch.nn.Conv2d(3, 8, 3, padding=1)
+        self.bn = torch.nn.BatchNorm2d(8)
+        self.drop = torch.nn.Dropout(0.0)
+
+    def forward(self, x):
+        return self.drop(torch.relu(self.bn(self.conv(x))))
+
+
+def export(name, model, inputs, out_dir, opset=17, train=False):
+    model.train(train)
     with torch.no_grad():
         expected = model(*inputs.values())
     path = os.path.join(out_dir, name + ".onnx")
     torch.onnx.export(model, tuple(inputs.values()), path, input_names=list(inputs), output_names=["output"],
-                      opset_version=opset, do_constant_folding=False)
+                      opset_version=opset, do_constant_folding=False,
+                      training=torch.onnx.TrainingMode.PRESERVE if train else torch.onnx.TrainingMode.EVAL)
     for key, value in inputs.items():
         np.save(os.path.join(out_dir, f"{name}.input_{key}.npy"), value.numpy())
     np.save(os.path.join(out_dir, f"{name}.expected_output.npy"), expected.numpy())
@@ -77,6 +93,7 @@ def main():
     export("resnet18", resnet, {"input": torch.rand(1, 3, 224, 224) * 2 - 1}, out_dir)
 
     export("transformer_decoder", TinyDecoder(), {"memory": torch.randn(1, 20, 64)}, out_dir)
+    export("train_mode_block", TrainModeBlock(), {"input": torch.randn(2, 3, 7, 9)}, out_dir, train=True)
     export("lstm_head", RecurrentHead(torch.nn.LSTM), {"features": torch.randn(2, 9, 12)}, out_dir)
     export("gru_head_bidirectional", RecurrentHead(torch.nn.GRU, bidirectional=True),
            {"features": torch.randn(2, 9, 12)}, out_dir)

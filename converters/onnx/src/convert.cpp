@@ -298,7 +298,7 @@ void convert_node(const onnx::NodeProto& proto, size_t index, std::optional<int6
   if (default_domain) {
     const int version = onnx_op_version(node.op, *opset);
     const OpRule* rule = find_op_rule(node.op);
-    if (rule && rule->upgrade && version != onnx_op_version(node.op, kMaxOpset)) {
+    if (rule && rule->upgrade) {
       nodes = rule->upgrade(std::move(node), version, b);
     }
   }
@@ -380,7 +380,10 @@ graph::Graph convert_model(const onnx::ModelProto& model, const ConvertOptions& 
   for (const auto& t : g.initializer()) reserved.insert(t.name());
   for (const auto& v : g.input()) reserved.insert(v.name());
   for (const auto& n : g.node()) reserved.insert(n.output().begin(), n.output().end());
-  GraphBuilder b(std::move(reserved));
+  std::unordered_set<std::string> consumed;
+  for (const auto& n : g.node()) consumed.insert(n.input().begin(), n.input().end());
+  for (const auto& v : g.output()) consumed.insert(v.name());
+  GraphBuilder b(std::move(reserved), std::move(consumed));
 
   std::unordered_set<std::string> initializers;
   for (int k = 0; k < g.initializer_size(); ++k) {

@@ -16,8 +16,10 @@ namespace omni::onnx_import {
 
 class GraphBuilder {
  public:
-  // `reserved`: every value name the ONNX graph defines, so fresh names avoid them.
-  explicit GraphBuilder(std::unordered_set<std::string> reserved) : reserved_(std::move(reserved)) {}
+  // `reserved`: every value name the ONNX graph defines, so fresh names avoid them;
+  // `consumed`: every name a node reads or the graph outputs (what some rewrites may drop).
+  GraphBuilder(std::unordered_set<std::string> reserved, std::unordered_set<std::string> consumed)
+      : reserved_(std::move(reserved)), consumed_(std::move(consumed)) {}
 
   // Values with ONNX names; a name defined twice is an error naming `where`.
   graph::ValueId define_constant(const std::string& name, Tensor tensor, const std::string& where);
@@ -32,6 +34,8 @@ class GraphBuilder {
   graph::ValueId add_intermediate(const std::string& base);
 
   void add_node(graph::Node node) { graph_.nodes.push_back(std::move(node)); }
+  // Whether a node of the ONNX graph reads this value, or the graph outputs it.
+  bool consumed(graph::ValueId id) const { return consumed_.count(graph_.value(id).name) > 0; }
   // The value with the dtype and shape inferred from the graph built so far.
   const graph::Value& inferred(graph::ValueId id);
 
@@ -43,7 +47,7 @@ class GraphBuilder {
 
   graph::Graph graph_;
   std::unordered_map<std::string, graph::ValueId> by_name_;
-  std::unordered_set<std::string> reserved_;
+  std::unordered_set<std::string> reserved_, consumed_;
   size_t inferred_nodes_ = 0;  // graph_.nodes.size() at the last inference
 };
 

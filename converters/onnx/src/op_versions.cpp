@@ -145,11 +145,57 @@ std::vector<graph::Node> upgrade_gemm(graph::Node node, int version, GraphBuilde
   return {std::move(node)};
 }
 
+// BatchNormalization with training_mode = 1 (14 on) normalizes with the batch's own
+// statistics (mean and biased variance over every axis but the channel) and also outputs
+// updated running statistics. When nothing reads those (omitted, or outputs nobody uses, as
+// PyTorch's export of a model in train mode writes them), Y is all the node gives: lowered
+// to ReduceMean, Sub, Mul, Add, Sqrt, Div and the per-channel scale and bias. The running
+// statistics inputs are then unused.
+std::vector<graph::Node> lower_training_batch_norm(graph::Node node, const std::string& label, GraphBuilder& b) {
+  for (size_t k = 1; k < node.outputs.size(); ++k) {
+    if (b.consumed(node.outputs[k])) {
+      throw UnsupportedError(label + ": training_mode = 1 with its running statistics (output " + std::to_string(k) +
+                             ") read by the graph is not supported: only Y converts");
+    }
+  }
+  check(node.inputs.size() == 5 && node.inputs[0] != graph::kNoValue, label + ": needs X, scale, B, mean and var");
+  const graph::Shape x = b.inferred(node.inputs[0]).shape;
+  check(x.size() >= 2, label + ": X must be [N, C, ...], got " + graph::to_string(x));
+  std::vector<int64_t> axes = {0};
+  graph::Shape channel(x.size(), 1);
+  channel[1] = x[1];
+  for (int64_t d = 2; d < static_cast<int64_t>(x.size()); ++d) axes.push_back(d);
+  const float epsilon = node.attr_float("epsilon", 1e-5f);
+  const std::string& n = node.name;
+  const auto value = [&](const char* what) { return b.add_intermediate(n + "/" + what); };
+  const graph::ValueId mean = value("batch_mean"), centered = value("centered"), squared = value("squared"),
+                       var = value("batch_var"), var_eps = value("var_eps"), deviation = value("deviation"),
+                       normalized = value("normalized"), scale = value("scale"), scaled = value("scaled"),
+                       bias = value("bias");
+  const graph::ValueId channel_shape = b.add_int64_constant(n + "/channel_shape", channel);
+  const graph::Attributes reduce = {{"axes", axes}, {"keepdims", int64_t{1}}};
+  return {
+      {"ReduceMean", n + "/batch_mean", {node.inputs[0]}, {mean}, reduce},
+      {"Sub", n + "/center", {node.inputs[0], mean}, {centered}, {}},
+      {"Mul", n + "/square", {centered, centered}, {squared}, {}},
+      {"ReduceMean", n + "/batch_var", {squared}, {var}, reduce},
+      {"Add", n + "/add_epsilon", {var, b.add_float_scalar(n + "/epsilon", epsilon)}, {var_eps}, {}},
+      {"Sqrt", n + "/deviation", {var_eps}, {deviation}, {}},
+      {"Div", n + "/normalize", {centered, deviation}, {normalized}, {}},
+      {"Reshape", n + "/scale_per_channel", {node.inputs[1], channel_shape}, {scale}, {}},
+      {"Mul", n + "/scale", {normalized, scale}, {scaled}, {}},
+      {"Reshape", n + "/bias_per_channel", {node.inputs[2], channel_shape}, {bias}, {}},
+      {"Add", n + "/add_bias", {scaled, bias}, {node.outputs[0]}, {}},
+  };
+}
+
 // BatchNormalization before 9: is_test (before 7; 0 asks for training statistics) and
-// spatial (1, the default: one mean per channel, as from 9 on; 0: per element).
-std::vector<graph::Node> upgrade_batch_norm(graph::Node node, int version, GraphBuilder&) {
-  if (version >= 9) return {std::move(node)};
+// spatial (1, the default: one mean per channel, as from 9 on; 0: per element); from 14 on
+// training_mode (lower_training_batch_norm).
+std::vector<graph::Node> upgrade_batch_norm(graph::Node node, int version, GraphBuilder& b) {
   const std::string label = version_label(node, version);
+  if (version >= 14 && node.attr_int("training_mode", 0) != 0) return lower_training_batch_norm(std::move(node), label, b);
+  if (version >= 9) return {std::move(node)};
   drop_consumed_inputs(node);
   if (version < 7 && node.attr_int("is_test", 0) == 0) {
     throw UnsupportedError(label + ": is_test = 0 (training mode) is not supported: export in eval mode");

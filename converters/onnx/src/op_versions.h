@@ -2,10 +2,12 @@
 // into the opset-17 form of our IR.
 //
 // A node's version is the newest version of its op not above the model's opset import (ONNX's
-// schema registry answers that). The latest version at opset 17 is taken as it is. An older
-// one is taken only if the op's rule says so: from `oldest_version` on, the versions differ
-// from the latest only in ways that `upgrade` rewrites (or in nothing that matters to us,
-// e.g. added dtypes). Ops without a rule are taken in their latest version only.
+// schema registry answers that). An older version than opset 17's is taken only if the op's
+// rule says so: from `oldest_version` on, the versions differ from the latest only in ways
+// that `upgrade` rewrites (or in nothing that matters to us, e.g. added dtypes). `upgrade`
+// sees every node of its op, of any version: it also lowers forms of the latest one that our
+// IR computes with other ops (BatchNormalization in training mode). Ops without a rule are
+// taken in their latest version only.
 #pragma once
 
 #include <cstdint>

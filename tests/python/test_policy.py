@@ -103,7 +103,8 @@ class ReplayTest(unittest.TestCase):
         robot = os.path.join(BIN, "omni-robot")
         subprocess.run([robot, "record", "--config", config, "--output-dir", os.path.join(work, "episodes"), "--quiet"],
                        check=True)
-        episodes = sorted(os.path.join(work, "episodes", f) for f in os.listdir(os.path.join(work, "episodes")))
+        episodes = sorted(os.path.join(work, "episodes", f) for f in os.listdir(os.path.join(work, "episodes"))
+                          if f.endswith(".hdf5"))
         self.assertEqual(len(episodes), 2)
         subprocess.run([robot, "replay", "--config", config, "--set", f"replay.episodes={os.path.join(work, 'episodes')}",
                         "--set", "replay.actions=true", "--output-dir", os.path.join(work, "cpp"), "--quiet"], check=True)

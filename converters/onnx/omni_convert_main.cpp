@@ -28,7 +28,8 @@ Options:
                                  "NAME=" is a scalar); repeat for several inputs
   --no-optimize                  write the converted graph without running the graph passes
   --report                       print the ONNX model's producer, opset and graph name, the
-                                 op counts before and after the passes, the passes that
+                                 op counts and constant bytes before and after the passes
+                                 (beside the ONNX initializers' bytes), the passes that
                                  fired, and the metadata written
   -h, --help                     print this help and exit
 
@@ -126,6 +127,17 @@ std::string op_counts(const omni::graph::Graph& g) {
   return text;
 }
 
+// "N constants, B bytes" of the graph's constant values.
+std::string constant_bytes(const omni::graph::Graph& g) {
+  size_t count = 0, bytes = 0;
+  for (const auto& v : g.values) {
+    if (!v.is_constant()) continue;
+    ++count;
+    bytes += v.constant->size();
+  }
+  return std::to_string(count) + " constants, " + std::to_string(bytes) + " bytes";
+}
+
 std::string meta_to_string(const omni::graph::MetaValue& value) {
   return std::visit(
       [](const auto& v) -> std::string {
@@ -157,7 +169,7 @@ int convert(const Args& args) {
   options.model_dir = parent.empty() ? "." : parent.string();
   omni::graph::Graph graph = omni::onnx_import::convert_model(model, options);
 
-  const std::string before = op_counts(graph);
+  const std::string before = op_counts(graph) + "; " + constant_bytes(graph);
   std::vector<std::string> fired;
   if (args.optimize) fired = omni::onnx_import::optimize(graph);
   omni::graph::write_model_file(graph, args.output);
@@ -180,7 +192,12 @@ int convert(const Args& args) {
       for (const std::string& p : fired) passes += (passes.empty() ? "fired: " : ", ") + p;
     }
     std::printf("passes:   %s\n", passes.c_str());
-    std::printf("after:    %s\n", op_counts(graph).c_str());
+    size_t initializer_bytes = 0;
+    for (const onnx::TensorProto& t : model.graph().initializer()) {
+      initializer_bytes += t.has_raw_data() ? t.raw_data().size() : 0;
+    }
+    std::printf("after:    %s; %s (the ONNX initializers' raw data: %zu bytes)\n", op_counts(graph).c_str(),
+                constant_bytes(graph).c_str(), initializer_bytes);
     for (size_t k = 0; const auto& [key, value] : graph.metadata) {
       std::printf("%s%s = %s\n", k++ ? "          " : "metadata: ", key.c_str(), meta_to_string(value).c_str());
     }

@@ -2,7 +2,8 @@
 // Order: folding and clean-up first (so patterns see constants and no Identity/x*1 in between),
 // then fusions from the most specific to the most general (Conv+Add+Relu before Add+Relu;
 // attention, LayerNorm and GELU before MatMul+Add turns their inputs into Reshape/Gemm chains),
-// and reshape-chain collapsing last, which cleans up what MatMul+Add and attention leave.
+// reshape-chain collapsing, which cleans up what MatMul+Add and attention leave, and last the
+// merging of equal constants the fusions may have made.
 #include <algorithm>
 #include <functional>
 
@@ -30,6 +31,7 @@ const std::vector<Pass>& passes_in_order() {
       {"fuse_matmul_add", [](Graph& g, const PassOptions&) { return fuse_matmul_add(g); }},
       {"fuse_add_relu", [](Graph& g, const PassOptions&) { return fuse_add_relu(g); }},
       {"fuse_reshape_chain", [](Graph& g, const PassOptions&) { return fuse_reshape_chain(g); }},
+      {"deduplicate_constants", [](Graph& g, const PassOptions&) { return deduplicate_constants(g); }},
   };
   return passes;
 }

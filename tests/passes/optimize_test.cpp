@@ -27,7 +27,7 @@ int rewrites_of(const std::vector<PassResult>& results, const std::string& name)
 
 TEST(Optimize, RunsEveryPassInItsOrder) {
   const std::vector<std::string> names = graph::pass_names();
-  ASSERT_EQ(names.size(), 11u);
+  ASSERT_EQ(names.size(), 12u);
   EXPECT_EQ(names.front(), "fold_constants");
   GraphMaker m;
   m.output(m.node("Relu", {m.input("x", {2})}, "y"));

@@ -125,4 +125,9 @@ int fuse_matmul_add(Graph& graph);
 // "fuse_add_relu": Add -> Relu on float32 becomes AddRelu (graph/ops/add_relu.cpp).
 int fuse_add_relu(Graph& graph);
 
+// "deduplicate_constants": constants of equal dtype, shape and bytes become one value (the
+// first), so a weight shared in the source model, or copied per use by a pass, is stored
+// once. Graph outputs keep their own. Returns the copies merged.
+int deduplicate_constants(Graph& graph);
+
 }  // namespace omni::graph

@@ -10,7 +10,7 @@ PACKAGES=(
   cmake ninja-build g++ pkg-config git
   libeigen3-dev libflatbuffers-dev flatbuffers-compiler zlib1g-dev
   libopencv-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev libhdf5-dev
-  nlohmann-json3-dev
+  nlohmann-json3-dev libcurl4-openssl-dev
   pybind11-dev python3-dev   # the Python package omni (runtime/python)
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib

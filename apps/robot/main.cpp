@@ -30,7 +30,10 @@ modes:
 options:
   --config FILE         the YAML config (examples: apps/robot/configs/)
   --set KEY=VALUE       override one config key (repeatable), e.g. --set rates.policy_hz=15
-  --task NAME           the policy's task (DABN), same as --set policy.task=NAME
+  --task NAME           the policy's task (DABN), same as --set policy.task=NAME; it wins over
+                        the task interpreter's task
+  --instruction TEXT    run, record, eval: the task in words for the task interpreter (the
+                        segmentation prompts per view, the task), same as task.instruction
   --dabn freeze|adapt   DABN statistics, same as --set policy.dabn=...
   --duration S          stop after S seconds (0: until Ctrl-C or the end of the input)
   --output-dir DIR      metrics, actions, video, recordings (default: the config's
@@ -44,21 +47,26 @@ Ctrl-C (SIGINT) or SIGTERM stops cleanly: the robot holds, recordings are flushe
 devices closed.
 )";
 
-constexpr const char* kRunHelp = R"(usage: omni-robot run --config FILE [--set KEY=VALUE]... [--task NAME] [--dabn freeze|adapt]
-                      [--duration S] [--output-dir DIR] [--quiet]
+constexpr const char* kRunHelp = R"(usage: omni-robot run --config FILE [--set KEY=VALUE]... [--task NAME] [--instruction TEXT]
+                      [--dabn freeze|adapt] [--duration S] [--output-dir DIR] [--quiet]
 
 Runs the closed loop on the robot the config's robot section describes (sim_arm/sim_hand
 for the simulated robot). Three periodic threads (loop.clock: realtime) or one simulated
-clock (loop.clock: simulated: same input, same actions, bit for bit). At exit it prints the
-latency table (per stage p50/p99/max, deadline misses, jitter) and writes metrics.json,
-actions.npy, latency_histogram.png and the annotated video into the output dir.
+clock (loop.clock: simulated: same input, same actions, bit for bit). At start the task
+interpreter (the config's task section, --instruction) turns the instruction and the first
+frames into the masking prompts per view and the policy's task. At exit it prints the
+latency table (per stage p50/p99/max, deadline misses, jitter) and writes metrics.json
+(with the task interpretation), actions.npy, latency_histogram.png and the annotated video
+into the output dir.
 )";
 
-constexpr const char* kRecordHelp = R"(usage: omni-robot record --config FILE [--set KEY=VALUE]... [--duration S] [--output-dir DIR] [--quiet]
+constexpr const char* kRecordHelp = R"(usage: omni-robot record --config FILE [--set KEY=VALUE]... [--instruction TEXT] [--duration S]
+                         [--output-dir DIR] [--quiet]
 
 Records ACT-layout HDF5 episodes (/observations/images/<cam>, /observations/qpos, /action)
 from the cameras and the robot without running the policy; the config's record section
-says how (see apps/robot/configs/).
+says how (see apps/robot/configs/). The task interpreter's prompts mask the stored frames
+with record.store: masked; the interpretation goes to task_interpretation.json.
 )";
 
 constexpr const char* kReplayHelp = R"(usage: omni-robot replay --config FILE [--set KEY=VALUE]... [--task NAME] [--dabn freeze|adapt] [--output-dir DIR] [--quiet]
@@ -69,7 +77,7 @@ and the ensembled one, and the chunk's steps k = T/2 and k = T against the actio
 )";
 
 constexpr const char* kEvalHelp = R"(usage: omni-robot eval --config FILE [--trials N] [--seed S] [--output-dir DIR] [--task NAME]
-                       [--dabn freeze|adapt] [--set KEY=VALUE]... [--quiet]
+                       [--instruction TEXT] [--dabn freeze|adapt] [--set KEY=VALUE]... [--quiet]
 
 Runs N closed-loop trials of the policy on the simulated robot in the synthetic scene (the
 config's scene section: apps/robot/configs/sim.yaml is the training distribution,
@@ -91,6 +99,7 @@ struct CommandLine {
   std::string mode;
   std::string config;
   std::vector<std::string> overrides;
+  std::string instruction;  // --instruction: task.instruction, set after the overrides
   std::string output_dir;
   double duration_s = 0;
   bool quiet = false;
@@ -126,6 +135,10 @@ CommandLine parse_command_line(int argc, char** argv) {
       cl.overrides.push_back(value(a));
     } else if (a == "--task") {
       cl.overrides.push_back("policy.task=" + value(a));
+    } else if (a == "--instruction") {
+      cl.instruction = value(a);
+      if (cl.instruction.find_first_not_of(" \t\r\n") == std::string::npos) throw UsageError{"--instruction needs a text"};
+      if (cl.mode == "replay") throw UsageError{"--instruction is for run, record and eval (replay masks with task.keep)"};
     } else if (a == "--dabn") {
       const std::string mode = value(a);
       if (mode != "freeze" && mode != "adapt") throw UsageError{"--dabn takes freeze or adapt, got '" + mode + "'"};
@@ -173,9 +186,20 @@ std::string output_dir(const CommandLine& cl, const YAML::Node& root, const std:
   return "runs/latest";
 }
 
+// --instruction TEXT as task.instruction: the text as it is (no YAML parsing, unlike --set).
+void set_instruction(YAML::Node& root, const std::string& text) {
+  const YAML::Node task = root["task"];
+  if (task.IsDefined() && !task.IsNull() && !task.IsMap()) {
+    throw ConfigError("task: expected a mapping (for --instruction), got something else");
+  }
+  if (!task.IsDefined() || task.IsNull()) root["task"] = YAML::Node(YAML::NodeType::Map);
+  root["task"]["instruction"] = text;
+}
+
 int run(const CommandLine& cl) {
   YAML::Node root = omni::robot::load_config_file(cl.config);
   for (const std::string& assignment : cl.overrides) omni::robot::apply_override(root, assignment);
+  if (!cl.instruction.empty()) set_instruction(root, cl.instruction);
   const omni::robot::Params config(root, "");
 
   omni::robot::AppOptions options;

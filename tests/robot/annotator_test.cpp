@@ -110,6 +110,27 @@ TEST(Annotator, HeatMapFollowsTheAttention) {
   EXPECT_GT(right[2], right[0]);
 }
 
+TEST(Annotator, DrawsTheCaptionOnTheFirstFrameOnly) {
+  const fs::path dir = temp_dir("caption");
+  const Params outputs = outputs_section("{video: false, snapshot_every: 1, tile_width: 160}");
+  Annotator annotator(outputs, dir.string(), {"a", "b"}, 4, 13);
+  annotator.set_first_frame_caption({"task interpreter: rules, \"pick up the apple\"", "keep: hand, apple (every view)",
+                                     std::string(400, 'x')});  // too long: cut to the width
+  annotator.add(make_tick(0));
+  annotator.add(make_tick(5));  // the same views and chunk again (a snapshot of its own)
+  const std::vector<std::string> paths = annotator.finish();
+  ASSERT_EQ(paths.size(), 2u);
+  const cv::Mat first = cv::imread(paths[0]), second = cv::imread(paths[1]);
+  ASSERT_FALSE(first.empty());
+  ASSERT_EQ(first.size(), second.size());
+  // The band at the bottom of the views (128 rows high at this tile width) differs, the top
+  // of the views does not.
+  const cv::Rect band(0, 128 - 40, 320, 40), top(0, 0, 320, 60);
+  EXPECT_GT(cv::norm(first(band), second(band), cv::NORM_L1), 0);
+  EXPECT_EQ(cv::norm(first(top), second(top), cv::NORM_INF), 0);
+  EXPECT_LT(cv::mean(first(band))[1], cv::mean(second(band))[1]) << "the band is darkened behind the text";
+}
+
 TEST(Annotator, RejectsBadSettings) {
   const fs::path dir = temp_dir("bad");
   EXPECT_THROW(Annotator(outputs_section("{snapshot_every: -1}"), dir.string(), {"a"}, 4, 13), ConfigError);

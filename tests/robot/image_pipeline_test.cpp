@@ -174,6 +174,33 @@ TEST(ImagePipeline, ModeBackgroundBlacksOutAllButTheMaskImage) {
   EXPECT_EQ(cv::countNonZero(pipeline.mask(0) != keep), 0);
 }
 
+TEST(ImagePipeline, EachViewKeepsOnlyItsOwnPrompts) {
+  // Two views of the same picture: a red apple and a skin-coloured hand. View a keeps both
+  // prompts, view b (the task interpreter said so) only the hand.
+  ImagePipeline pipeline(masking("{mode: background, hand_dilation_px: 0, segmenter: {kind: color}, tracker: {kind: static}}"),
+                         {"hand", "apple"}, {"a", "b"}, 48, 64, "", {{"hand", "apple"}, {"hand"}});
+  std::vector<Frame> frames(2);
+  for (Frame& f : frames) {
+    f.bgr = cv::Mat(48, 64, CV_8UC3, cv::Scalar(150, 140, 120));
+    cv::circle(f.bgr, {16, 20}, 6, cv::Scalar(30, 30, 200), cv::FILLED);    // apple
+    cv::circle(f.bgr, {44, 30}, 8, cv::Scalar(120, 170, 230), cv::FILLED);  // hand
+  }
+  std::vector<std::uint8_t> out(2 * 3 * 48 * 64);
+  pipeline.process(frames, out);
+  const auto kept = [&](std::size_t v, cv::Point at) { return pipeline.mask(v).at<std::uint8_t>(at) != 0; };
+  EXPECT_TRUE(kept(0, {16, 20}));
+  EXPECT_TRUE(kept(0, {44, 30}));
+  EXPECT_FALSE(kept(1, {16, 20})) << "view b does not keep the apple";
+  EXPECT_TRUE(kept(1, {44, 30}));
+  // A view's prompt must be one of the prompts; a list per view, for every view.
+  EXPECT_THROW(ImagePipeline(masking("{mode: background, segmenter: {kind: color}}"), {"hand"}, {"a", "b"}, 6, 8, "",
+                             {{"hand"}, {"apple"}}),
+               omni::Error);
+  EXPECT_THROW(ImagePipeline(masking("{mode: background, segmenter: {kind: color}}"), {"hand"}, {"a", "b"}, 6, 8, "",
+                             {{"hand"}}),
+               omni::Error);
+}
+
 TEST(ImagePipeline, RejectsWrongSizesAndBadSections) {
   ImagePipeline pipeline(masking("{mode: none}"), {}, {"a", "b"}, 6, 8, "");
   std::vector<Frame> frames(2);

@@ -77,6 +77,31 @@ cmp -s "$T/run1/actions.npy" "$T/run2/actions.npy" || fail "two simulated runs s
 expect 0 "metrics: $T/from_config/metrics.json" -- "$ROBOT" run --config "$T/tiny.yaml" --duration 0.3 --set outputs.dir=from_config --quiet
 expect 0 "task task_b" -- "$ROBOT" run --config "$T/tiny.yaml" --task task_b --dabn adapt --duration 0.5 --output-dir "$T/run3"
 
+# The task interpreter: --instruction through a rules table; without policy.task the
+# interpreter's task runs, with it policy.task wins; the interpretation is in metrics.json.
+RULES='task.interpreter.rules=[{keywords: [apple], keep: [hand, apple], task: task_b}]'
+expect 0 "task task_b" -- "$ROBOT" run --config "$T/tiny.yaml" --set "policy={model: tiny.omni}" --set "$RULES" \
+  --instruction "Pick up the APPLE" --duration 0.3 --output-dir "$T/run4"
+grep -q '"task_interpretation": {.*"interpreted_task":"task_b"' "$T/run4/metrics.json" || fail "metrics.json lacks the interpretation"
+expect 0 "rules[[]0[]] matched 'apple'" -- "$ROBOT" run --config "$T/tiny.yaml" --set "$RULES" --instruction "the apple" \
+  --duration 0.3 --output-dir "$T/run5"
+expect 0 "task: task_a \(policy.task\), the interpreter said task_b" -- "$ROBOT" run --config "$T/tiny.yaml" --set "$RULES" \
+  --instruction "the apple" --duration 0.3 --output-dir "$T/run5"
+expect 2 "--instruction needs a value" -- "$ROBOT" run --config x.yaml --instruction
+expect 2 "--instruction is for run, record and eval" -- "$ROBOT" replay --config x.yaml --instruction "the apple"
+expect 2 "config: task.interpreter.rules\[0\].task: the model has no task 'juggle' \(its tasks: task_a, task_b\)" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "task.interpreter.rules=[{keywords: [apple], keep: [hand], task: juggle}]" \
+  --instruction "the apple" --duration 0.3 --output-dir "$T/run6"
+expect 2 "config: task.instruction: missing: the openai backend interprets an instruction" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set task.interpreter.backend=openai
+# An endpoint nobody answers at: exit 1 naming the backend, or the rules with fallback: rules.
+OPENAI="task.interpreter={backend: openai, openai: {base_url: 'http://127.0.0.1:9/v1', model: m, api_key_env: '', timeout_s: 5}}"
+expect 1 "omni-robot: error: task interpreter \(openai\): .*127.0.0.1:9/v1/chat/completions.*fallback: none" -- \
+  "$ROBOT" run --config "$T/tiny.yaml" --set "$OPENAI" --instruction "the apple" --duration 0.3 --output-dir "$T/run7"
+expect 0 "warning: task interpreter \(openai\): .*using the rules instead" -- "$ROBOT" run --config "$T/tiny.yaml" \
+  --set "$OPENAI" --set task.interpreter.fallback=rules --instruction "the apple" --duration 0.3 --output-dir "$T/run8"
+grep -q '"fell_back":true' "$T/run8/metrics.json" || fail "metrics.json does not say the rules stood in"
+
 # eval: 2 short trials (the untrained tiny policy: no rate is judged, only the machinery).
 expect 0 "success +2 +[0-9]+ " -- "$ROBOT" eval --config "$T/tiny.yaml" --trials 2 --seed 5 --set eval.time_limit_s=1 --output-dir "$T/eval"
 for f in eval.json trials.png annotated.avi; do

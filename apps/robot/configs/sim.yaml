@@ -62,13 +62,39 @@ robot:
 
 policy:
   model: ../../../build/demo/omniadapt_demo.omni   # written by scripts/demo.sh
-  task: pick                  # one of the model's task_names (--task overrides)
+  task: pick                  # one of the model's task_names (--task overrides); given here or with
+                              #   --task it wins over the task interpreter's task (leave it out to
+                              #   let task.interpreter choose; absent both: the model's first task)
   dabn: freeze                # freeze | adapt (--dabn overrides)
   threads: 1                  # runtime threads for one inference (the other core draws the scene)
 
-task:
-  name: pick up the apple     # free text for the report
-  keep: [hand, apple]         # masking prompts: what stays visible
+task:                         # the task interpreter (task/task_interpreter.h): at start, the instruction
+                              #   and the first frames -> the masking prompts per view, the policy's task
+                              #   and a rationale (printed, in metrics.json / eval.json, on the first
+                              #   annotated frame)
+  name: pick up the apple     # free text for the report (record: each episode's task attribute)
+  keep: [hand, apple]         # masking prompts, what stays visible: the rules backend's answer without
+                              #   an instruction or when no rule matches it
+  # instruction: pick up the red apple   # the task in words (--instruction TEXT overrides); absent:
+                              #   the rules answer `keep` and no task (as before: policy.task runs)
+  interpreter:
+    backend: rules            # rules (offline: the table below) | openai (a vision-language model)
+    fallback: none            # none: a failed interpretation (timeout, HTTP error, refusal, an answer
+                              #   that is not JSON or breaks the schema, a task the model does not
+                              #   have) ends the run with exit 1 | rules: the rules answer instead,
+                              #   with a warning and the reason in the interpretation
+    rules:                    # keywords -> prompts and task; the first rule with one of its keywords
+                              #   in the instruction wins (whole words, any case); none: `keep`
+      # - {keywords: [apple, fruit], keep: [hand, apple], task: pick}   # task: optional, one of
+      # - {keywords: [mug, cup], keep: [hand, mug]}                    #   the model's task_names
+    # openai:                 # any OpenAI-compatible chat-completions endpoint that takes images
+    #                         #   (read only with backend: openai; task/openai_backend.h)
+    #   base_url: https://api.openai.com/v1   # POST {base_url}/chat/completions
+    #   model: gpt-4o-mini
+    #   api_key_env: OPENAI_API_KEY         # the variable holding the key ("": send none); never logged
+    #   timeout_s: 30                       # the whole request, connecting included
+    #   vocabulary: [hand, apple, red, skin]  # optional: the only prompts the answer may use (those
+    #                                       #   masking.segmenter knows); absent: any words
 
 masking:                      # vision/image_pipeline.h
   mode: background            # keep hand + object (the paper's best) | object | hand | none

@@ -17,8 +17,11 @@
 //     actor: policy         # policy | expert: the scripted expert (teleop/scripted_expert.h)
 //                           #   through the same stages: how well the demonstrations do
 //
-// Writes eval.json, annotated.avi and trials.png (every trial's end frame, head view, in a
-// grid) into the output dir and prints the success table.
+// The task section goes through the task interpreter (task/task_interpreter.h) once, at
+// start; a backend that looks at images sees the first trial's first frames.
+//
+// Writes eval.json (with the task interpretation), annotated.avi and trials.png (every
+// trial's end frame, head view, in a grid) into the output dir and prints the success table.
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -36,6 +39,7 @@
 #include "omni/durable_file.h"
 #include "policy/policy.h"
 #include "policy/policy_stage.h"
+#include "task/task_interpreter.h"
 #include "teleop/expert_stage.h"
 #include "viz/annotator.h"
 #include "viz/png_file.h"
@@ -201,10 +205,7 @@ nlohmann::json results_json(const std::vector<TrialResult>& results) {
 int run_eval(const Params& config, const AppOptions& options) {
   // --- every section, checked before anything starts --------------------------------
   const EvalSettings settings = EvalSettings::from_config(config.child("eval"));
-  const Params task_section = config.child("task");
-  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
-  task_section.string("name", "");
-  task_section.reject_unknown();
+  TaskInterpreter interpreter(config.child("task"));
   const Params outputs_section = config.child("outputs");
   outputs_section.string("dir", "");
   outputs_section.flag("actions", true);
@@ -235,21 +236,34 @@ int run_eval(const Params& config, const AppOptions& options) {
   const std::int64_t base_seed = rig->scene()->seed();
   const std::string scene_name = rig->scene()->name();
   const std::string actor_name = settings.expert ? std::string("scripted expert") : policy_section.string("model");
+  // The interpreter sees the first trial's world (a rig of its own: trial 0 starts afresh).
+  std::vector<cv::Mat> first_frames;
+  if (interpreter.needs_frames()) {
+    rig.emplace(config, loop_settings, options.config_dir, views, settings.seed - base_seed);
+    first_frames = rig->first_frames();
+  }
+  const TaskInterpretation task = interpreter.interpret(
+      views, policy ? std::optional(policy->info().task_names) : std::nullopt, std::move(first_frames),
+      policy ? policy_section.string("task", "") : std::string());
+  if (policy && !task.task.empty()) policy->set_task(task.task);
   std::optional<ImagePipeline> pipeline;
   if (policy) {
     const PolicyInfo& info = policy->info();
-    pipeline.emplace(masking_section, keep, views, info.image_height, info.image_width, options.config_dir);
+    pipeline.emplace(masking_section, task.prompts(), views, info.image_height, info.image_width, options.config_dir,
+                     task.keep);
   }
   std::filesystem::create_directories(options.output_dir);
   const std::filesystem::path out(options.output_dir);
   Annotator annotator(outputs_section, options.output_dir, views, policy ? policy->info().chunk_size : 1,
                       static_cast<int>(rig->robot().dof()));
   outputs_section.reject_unknown();
+  annotator.set_first_frame_caption(task.summary());
 
   if (!options.quiet) {
     std::printf("omni-robot eval: %d trials of %s, seeds %lld..%lld, %.0f s each, %s\n", settings.trials,
                 scene_name.c_str(), static_cast<long long>(settings.seed),
                 static_cast<long long>(settings.seed + settings.trials - 1), settings.time_limit_s, actor_name.c_str());
+    for (const std::string& line : task.summary()) std::printf("  %s\n", line.c_str());
     std::fflush(stdout);
   }
   std::vector<TrialResult> results;
@@ -280,6 +294,7 @@ int run_eval(const Params& config, const AppOptions& options) {
   json["actor"] = settings.expert ? "expert" : "policy";
   json["scene"] = scene_name;
   json["time_limit_s"] = settings.time_limit_s;
+  json["task_interpretation"] = nlohmann::json::parse(task.json());
   json["stopped"] = static_cast<int>(results.size()) < settings.trials;
   const std::string strip = (out / "trials.png").string();
   if (!end_frames.empty()) {

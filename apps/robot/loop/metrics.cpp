@@ -102,7 +102,8 @@ std::string quoted(const std::string& s) { return "\"" + s + "\""; }
 
 }  // namespace
 
-void write_metrics_json(const std::string& path, const LoopMetrics& metrics, const MetricCounters& counters) {
+void write_metrics_json(const std::string& path, const LoopMetrics& metrics, const MetricCounters& counters,
+                        const MetricSections& sections) {
   std::string json = "{\n  \"stages\": {\n";
   const auto stages = metrics.stages();
   for (std::size_t i = 0; i < stages.size(); ++i) {
@@ -123,7 +124,9 @@ void write_metrics_json(const std::string& path, const LoopMetrics& metrics, con
     json += "    " + quoted(counters[i].first) + ": " + json_number(counters[i].second) +
             (i + 1 < counters.size() ? ",\n" : "\n");
   }
-  json += "  }\n}\n";
+  json += "  }";
+  for (const auto& [name, value] : sections) json += ",\n  " + quoted(name) + ": " + value;
+  json += "\n}\n";
   write_file_durably(path, json);
 }
 

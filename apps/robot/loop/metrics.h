@@ -69,7 +69,13 @@ using MetricCounters = std::vector<std::pair<std::string, double>>;
 // The exit table: one row per stage (count, p50, p99, max in ms), then one per thread
 // (period, ticks, deadline misses, jitter p50/p99/max).
 void print_metrics_table(std::FILE* out, const LoopMetrics& metrics);
-// metrics.json: {"stages": {...}, "threads": {...}, "counters": {...}} (written atomically).
-void write_metrics_json(const std::string& path, const LoopMetrics& metrics, const MetricCounters& counters);
+// Further top-level entries of metrics.json: name -> the JSON text of its value (the task
+// interpretation).
+using MetricSections = std::vector<std::pair<std::string, std::string>>;
+
+// metrics.json: {"stages": {...}, "threads": {...}, "counters": {...}, sections...} (written
+// atomically).
+void write_metrics_json(const std::string& path, const LoopMetrics& metrics, const MetricCounters& counters,
+                        const MetricSections& sections = {});
 
 }  // namespace omni::robot

@@ -75,6 +75,22 @@ std::vector<std::string> Rig::camera_names() const {
   return names;
 }
 
+std::vector<cv::Mat> Rig::first_frames() {
+  if (scene_) {
+    std::vector<double> state(robot_state_.size(), 0.0);
+    const std::span<const double> home = scene_->home();
+    std::copy_n(home.begin(), std::min(home.size(), state.size()), state.begin());
+    robot_state_.write(state);
+  }
+  std::vector<cv::Mat> frames;
+  for (Camera* camera : camera_pointers_) {
+    Frame frame;
+    check(camera->grab(clock().now(), frame), "camera '" + std::string(camera->name()) + "': no first frame (the source has ended)");
+    frames.push_back(frame.bgr);
+  }
+  return frames;
+}
+
 void Rig::drive(const Schedule& run, const RunLimits& limits) {
   if (simulated_) {
     run_simulated(run, simulated_clock_, limits);

@@ -6,6 +6,8 @@
 // config's initial state), then compose the control loop's stages over it.
 #pragma once
 
+#include <opencv2/core.hpp>
+
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -43,6 +45,13 @@ class Rig {
   std::vector<std::string> camera_names() const;
   // The synthetic world, or null without a scene section.
   SyntheticScene* scene() { return scene_.get(); }
+
+  // One frame of every view (the rig's view order), taken before the loop starts: what the
+  // task interpreter looks at. With the synthetic scene the robot is drawn at the scene's home
+  // state (where the configs start the robot; it is not connected yet). A file source gives
+  // its first frame here, the loop starts at its second. Throws omni::Error when a camera
+  // fails or has ended.
+  std::vector<cv::Mat> first_frames();
 
   // Runs `run` on this rig's clock (simulated or realtime scheduler).
   void drive(const Schedule& run, const RunLimits& limits);

@@ -3,9 +3,11 @@
 // the image pipeline and the outputs, opens the cameras, and only then connects and runs.
 // On exit (duration, SIGINT/SIGTERM, end of input, or an error): hold, flush, close.
 //
-//   task:
-//     name: pick apple           # free text for the report
-//     keep: [hand, apple]        # masking prompts (vision/image_pipeline.h)
+//   task:                        # the task interpreter (task/task_interpreter.h): at start, the
+//     name: pick apple           #   instruction and the first frames -> the masking prompts per
+//     keep: [hand, apple]        #   view (vision/image_pipeline.h) and the policy's task; printed,
+//     instruction: ...           #   drawn on the first annotated frame, in metrics.json
+//     interpreter: {...}
 //   outputs:
 //     dir: runs/latest           # relative to the config file; --output-dir overrides
 //     actions: true              # actions.npy: every command sent (float64 [n, 1 + dof], col 0 = s)
@@ -26,6 +28,7 @@
 #include "modes.h"
 #include "policy/policy.h"
 #include "policy/policy_stage.h"
+#include "task/task_interpreter.h"
 #include "viz/annotator.h"
 
 namespace omni::robot {
@@ -68,9 +71,7 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   config.child("scene"), config.child("robot"), config.list("cameras");  // the Rig's sections (it checks them)
   config.reject_unknown();
 
-  const std::string task_name = task_section.string("name", "");
-  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
-  task_section.reject_unknown();
+  TaskInterpreter interpreter(task_section);
   outputs_section.string("dir", "");  // main resolved it into options.output_dir
   const bool write_actions = outputs_section.flag("actions", true);
   const bool write_histogram = outputs_section.flag("histogram", true);
@@ -82,13 +83,19 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
     check_policy_fits_robot(robot_section, info, robot);
   };
   Rig rig(config, settings, options.config_dir, info.camera_names, 0, fits);
-  ImagePipeline pipeline(masking_section, keep, info.camera_names, info.image_height, info.image_width,
-                         options.config_dir);
+  const TaskInterpretation task =
+      interpreter.interpret(info.camera_names, info.task_names,
+                            interpreter.needs_frames() ? rig.first_frames() : std::vector<cv::Mat>{},
+                            policy_section.string("task", ""));
+  if (!task.task.empty()) policy.set_task(task.task);
+  ImagePipeline pipeline(masking_section, task.prompts(), info.camera_names, info.image_height, info.image_width,
+                         options.config_dir, task.keep);
   PolicyStage policy_stage(pipeline, policy, rig.stopwatch());
 
   std::filesystem::create_directories(options.output_dir);
   Annotator annotator(outputs_section, options.output_dir, info.camera_names, info.chunk_size, info.action_dim);
   outputs_section.reject_unknown();
+  annotator.set_first_frame_caption(task.summary());
 
   std::optional<ActionLog> actions;
   if (write_actions) actions.emplace((std::filesystem::path(options.output_dir) / "actions.npy").string(), rig.robot().dof());
@@ -105,13 +112,13 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
                              : std::size_t{1} << 16;
   ControlLoop loop(settings, std::move(devices), rig.clock(), rig.stopwatch(), rig.robot_state(), capacity);
 
-  const std::string task_label = task_name.empty() ? "" : " (" + task_name + ")";
+  const std::string task_label = interpreter.name().empty() ? "" : " (" + interpreter.name() + ")";
   if (!options.quiet) {
     std::printf("omni-robot run: %zu views %dx%d, chunk %d, task %s%s, %s clock, camera %.0f Hz, policy %.0f Hz, command %.0f Hz\n",
                 info.camera_names.size(), info.image_height, info.image_width, info.chunk_size,
-                policy_section.string("task", info.task_names.empty() ? "-" : info.task_names.front()).c_str(),
-                task_label.c_str(), settings.simulated ? "simulated" : "realtime",
-                settings.camera_hz, settings.policy_hz, settings.command_hz);
+                task.task.empty() ? "-" : task.task.c_str(), task_label.c_str(),
+                settings.simulated ? "simulated" : "realtime", settings.camera_hz, settings.policy_hz, settings.command_hz);
+    for (const std::string& line : task.summary()) std::printf("  %s\n", line.c_str());
     std::fflush(stdout);
   }
   RunLimits limits;
@@ -145,7 +152,7 @@ int run_closed_loop(const Params& config, const AppOptions& options) {
   counters.emplace_back("mask_segmentations", static_cast<double>(pipeline.counters().segmentations));
   counters.emplace_back("mask_reinitializations", static_cast<double>(pipeline.counters().reinitializations));
   const std::filesystem::path out(options.output_dir);
-  write_metrics_json((out / "metrics.json").string(), loop.metrics(), counters);
+  write_metrics_json((out / "metrics.json").string(), loop.metrics(), counters, {{"task_interpretation", task.json()}});
   std::printf("\nmetrics: %s\n", (out / "metrics.json").string().c_str());
   if (actions) std::printf("actions: %s (%zu commands)\n", actions->path().c_str(), actions->rows());
   if (write_histogram) {

@@ -156,6 +156,7 @@ Policy::Policy(Policy&&) noexcept = default;
 Policy& Policy::operator=(Policy&&) noexcept = default;
 
 const PolicyInfo& Policy::info() const { return impl_->info; }
+void Policy::set_task(const std::string& task) { impl_->session.set_task(task); }
 std::span<std::uint8_t> Policy::images() { return impl_->images; }
 std::span<float> Policy::state() { return impl_->state; }
 void Policy::run() { impl_->session.run(); }

@@ -36,6 +36,9 @@ class Policy {
   Policy& operator=(Policy&&) noexcept;
 
   const PolicyInfo& info() const;
+  // Selects one of info().task_names for the DABN layers (the task interpreter's choice);
+  // throws omni::Error for a name the model does not have.
+  void set_task(const std::string& task);
 
   std::span<std::uint8_t> images();  // [N, 3, H, W] uint8 RGB, the session's input
   std::span<float> state();          // [state_dim], raw units (the graph normalizes)

@@ -16,6 +16,10 @@
 //                             #   section applied, background black: what the policy sees, so
 //                             #   a policy trained on the files matches run and replay)
 //
+// The task section goes through the task interpreter (task/task_interpreter.h) at start: its
+// prompts mask the frames of store: masked; the interpretation is printed and written to
+// task_interpretation.json in the output dir; task.name is each episode's task attribute.
+//
 // scripted: the control loop's stages (loop/control_loop.h) with the closed-loop expert
 // (teleop/scripted_expert.h) as the action stage: the robot is driven through the same
 // ensembling, limits and safety as by the policy; the recorder (record/episode_recorder.h)
@@ -35,7 +39,9 @@
 #include "loop/control_loop.h"
 #include "loop/rig.h"
 #include "modes.h"
+#include "omni/durable_file.h"
 #include "record/episode_recorder.h"
+#include "task/task_interpreter.h"
 #include "teleop/expert_stage.h"
 #include "vision/image_pipeline.h"
 
@@ -107,9 +113,8 @@ int run_record(const Params& config, const AppOptions& options) {
   const RecordSettings settings = RecordSettings::from_config(record_section);
   const LoopSettings loop_settings = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
                                                                config.child("safety"), config.child("loop"));
-  const Params task_section = config.child("task");
-  const std::string task = task_section.string("name", "");
-  const std::vector<std::string> keep = task_section.strings("keep", {"hand"});
+  TaskInterpreter interpreter(config.child("task"));
+  const Params masking_section = config.child("masking");  // store: masked only
   const std::string output_dir = options.output_dir.empty() ? std::string(".") : options.output_dir;
   std::optional<Rig> rig(std::in_place, config, loop_settings, options.config_dir, std::vector<std::string>{}, 0);
   const std::vector<std::string> views = rig->camera_names();
@@ -126,19 +131,27 @@ int run_record(const Params& config, const AppOptions& options) {
     }
     teleop = Teleop::kScripted;
   }
+  for (const char* other : {"policy", "replay", "eval", "outputs"}) config.child(other);
+  config.reject_unknown();
+
+  // No policy here: the interpreter's task is recorded, not checked (nor used).
+  const TaskInterpretation interpretation = interpreter.interpret(
+      views, std::nullopt, interpreter.needs_frames() ? rig->first_frames() : std::vector<cv::Mat>{}, "");
+  if (!options.quiet) {
+    for (const std::string& line : interpretation.summary()) std::printf("record: %s\n", line.c_str());
+    std::fflush(stdout);
+  }
   // store: masked runs the policy's mask pipeline; only its masks are used.
   std::optional<ImagePipeline> masking;
   if (settings.store_masked) {
-    masking.emplace(config.child("masking"), keep, views, 1, 1, options.config_dir);
-  } else {
-    config.child("masking");  // used by run and eval
+    masking.emplace(masking_section, interpretation.prompts(), views, 1, 1, options.config_dir, interpretation.keep);
   }
-  for (const char* other : {"policy", "replay", "eval", "outputs"}) config.child(other);
-  config.reject_unknown();
 
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
   check(!ec, output_dir + ": cannot create the output folder (" + ec.message() + ")");
+  write_file_durably((std::filesystem::path(output_dir) / "task_interpretation.json").string(),
+                     interpretation.json(2) + "\n");
 
   int written = 0;
   bool stopped = false, input_ended = false;
@@ -153,7 +166,7 @@ int run_record(const Params& config, const AppOptions& options) {
       Clock& clock = rig->clock();
       clock.sleep_until(clock.now() + static_cast<Nanos>(settings.reset_s * 1e9));
     }
-    EpisodeRecorder recorder(episode_path(output_dir, e), views, dof, simulated, task,
+    EpisodeRecorder recorder(episode_path(output_dir, e), views, dof, simulated, interpreter.name(),
                              MotionEnergyFilter(motion_energy_scale(is_hand, settings.units), settings.motion_threshold),
                              settings.flush_every, masking ? &*masking : nullptr);
     RunLimits limits;

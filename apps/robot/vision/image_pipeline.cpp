@@ -26,6 +26,7 @@ struct ImagePipeline::Impl {
   MaskMode mode = MaskMode::kBackground;
   std::vector<std::string> prompts;
   std::vector<bool> is_hand;  // per prompt
+  std::vector<std::vector<bool>> kept;  // [view][prompt]: the view keeps the prompt
   std::vector<std::string> views;
   int height = 0, width = 0;
   std::unique_ptr<MaskDilation> dilation;
@@ -66,14 +67,17 @@ struct ImagePipeline::Impl {
     view.object.create(size, CV_8UC1);
     fill_mask(view.hand_raw, 0);
     fill_mask(view.object, 0);
-    for (std::size_t p = 0; p < prompts.size(); ++p) or_into(is_hand[p] ? view.hand_raw : view.object, view.prompt_masks[p]);
+    for (std::size_t p = 0; p < prompts.size(); ++p) {
+      if (kept[v][p]) or_into(is_hand[p] ? view.hand_raw : view.object, view.prompt_masks[p]);
+    }
     dilation->apply(view.hand_raw, view.hand);
     compose_keep_mask(mode, view.hand, view.object, size, view.keep);
   }
 };
 
 ImagePipeline::ImagePipeline(const Params& masking, std::vector<std::string> prompts, std::vector<std::string> views,
-                             int height, int width, const std::string& config_dir)
+                             int height, int width, const std::string& config_dir,
+                             const std::vector<std::vector<std::string>>& view_prompts)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   if (views.empty()) throw ConfigError(masking.path() + ": the pipeline needs at least one view");
@@ -83,6 +87,20 @@ ImagePipeline::ImagePipeline(const Params& masking, std::vector<std::string> pro
   m.views = std::move(views);
   m.height = height;
   m.width = width;
+  check(view_prompts.empty() || view_prompts.size() == m.views.size(), "image pipeline: view prompts for some views only");
+  for (std::size_t v = 0; v < m.views.size(); ++v) {
+    std::vector<bool> kept(m.prompts.size(), true);
+    if (!view_prompts.empty()) {
+      for (std::size_t p = 0; p < m.prompts.size(); ++p) {
+        kept[p] = std::find(view_prompts[v].begin(), view_prompts[v].end(), m.prompts[p]) != view_prompts[v].end();
+      }
+      for (const std::string& p : view_prompts[v]) {
+        check(std::find(m.prompts.begin(), m.prompts.end(), p) != m.prompts.end(),
+              "image pipeline: view '" + m.views[v] + "' keeps '" + p + "', which is not among the prompts");
+      }
+    }
+    m.kept.push_back(std::move(kept));
+  }
   const std::int64_t radius = masking.integer("hand_dilation_px", 15);
   if (radius < 0 || radius > 200) masking.fail("hand_dilation_px", "must lie in 0..200");
   m.dilation = std::make_unique<MaskDilation>(static_cast<int>(radius));

@@ -25,11 +25,14 @@ namespace omni::robot {
 
 class ImagePipeline {
  public:
-  // masking: the config's masking section; prompts: what to keep, from the task section
+  // masking: the config's masking section; prompts: what to keep, from the task interpreter
   // (e.g. {"hand", "apple"}); views: camera names in the model's order; height/width: the
-  // model's image size. Throws ConfigError for a bad section.
+  // model's image size; view_prompts: per view, the prompts (of `prompts`) that view keeps
+  // (the interpreter's answer per view; empty: every view keeps every prompt). Throws
+  // ConfigError for a bad section.
   ImagePipeline(const Params& masking, std::vector<std::string> prompts, std::vector<std::string> views,
-                int height, int width, const std::string& config_dir);
+                int height, int width, const std::string& config_dir,
+                const std::vector<std::vector<std::string>>& view_prompts = {});
   ~ImagePipeline();
   ImagePipeline(ImagePipeline&&) noexcept;
   ImagePipeline& operator=(ImagePipeline&&) noexcept;

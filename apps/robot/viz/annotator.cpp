@@ -63,6 +63,28 @@ struct Annotator::Impl {
   // Reused drawing buffers.
   cv::Mat canvas, tile, mask_tile, tint, tinted, heat_small, heat, heat_color;
   std::size_t grid_views = 0;  // fixed by the first tick, so every video frame has one size
+  std::vector<std::string> caption;  // drawn on the first frame
+
+  // The caption in a dark band across the bottom of the views, above the plot.
+  void draw_caption(int bottom) {
+    constexpr double kScale = 0.42;
+    constexpr int kLine = 16;
+    const int top = std::max(0, bottom - kLine * static_cast<int>(caption.size()) - 6);
+    cv::Mat band = canvas(cv::Rect(0, top, canvas.cols, bottom - top));
+    band *= 0.3;
+    for (std::size_t i = 0; i < caption.size(); ++i) {
+      std::string text = caption[i];
+      const auto too_wide = [&](const std::string& t) {
+        int baseline = 0;
+        return cv::getTextSize(t, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline).width > canvas.cols - 12;
+      };
+      if (too_wide(text)) {
+        while (text.size() > 1 && too_wide(text + "...")) text.pop_back();
+        text += "...";
+      }
+      label(canvas, text, {6, top + kLine * static_cast<int>(i + 1)}, kScale, {255, 255, 180});
+    }
+  }
 
   void draw_view(const AnnotatedTick& tick, std::size_t v, cv::Mat target) {
     cv::resize(tick.views[v], tile, target.size(), 0, 0, cv::INTER_LINEAR);
@@ -161,6 +183,7 @@ struct Annotator::Impl {
       draw_view(tick, v, canvas(cv::Rect(c * tile_width, r * tile_height, tile_width, tile_height)));
     }
     draw_plot(tick, canvas(cv::Rect(0, rows * tile_height, canvas.cols, kPlotHeight)));
+    if (added == 0 && !caption.empty()) draw_caption(rows * tile_height);
   }
 };
 
@@ -194,6 +217,8 @@ Annotator::~Annotator() {
     std::fprintf(stderr, "omni-robot: %s\n", e.what());
   }
 }
+
+void Annotator::set_first_frame_caption(std::vector<std::string> lines) { impl_->caption = std::move(lines); }
 
 void Annotator::add(const AnnotatedTick& tick) {
   Impl& a = *impl_;

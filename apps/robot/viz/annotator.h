@@ -1,6 +1,7 @@
 // The pictures of a run: an annotated video (every view with its mask overlay and the CBAM
-// spatial-attention heat-map, the predicted action chunk plotted over time), PNG snapshots,
-// and a latency histogram at exit. Drawing happens off the control loop (the loop hands
+// spatial-attention heat-map, the predicted action chunk plotted over time; the first frame
+// also carries a caption: the task interpretation), PNG snapshots, and a latency histogram
+// at exit. Drawing happens off the control loop (the loop hands
 // copies to a low-priority thread), so nothing here is on a deadline.
 //
 //   outputs:                       # the config section this reads
@@ -37,6 +38,9 @@ class Annotator {
   Annotator(const Params& outputs, const std::string& output_dir, std::vector<std::string> view_names,
             int chunk_size, int action_dim);
   ~Annotator();  // finishes the video
+  // Text lines drawn over the first frame added (the task interpretation; too long a line is
+  // cut to the frame's width).
+  void set_first_frame_caption(std::vector<std::string> lines);
   void add(const AnnotatedTick& tick);
   // Closes the video; the paths written so far (video first, then snapshots).
   std::vector<std::string> finish();

@@ -1,7 +1,5 @@
 #include "fakes/fake_mjpeg_camera.h"
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -13,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "fakes/loopback_listener.h"
 
 namespace omni::robot::fakes {
 
@@ -51,20 +51,9 @@ FakeMjpegCamera::FakeMjpegCamera(Options options) : options_(options) {
   if (options_.width < 16 || options_.height < 16 || !(options_.fps > 0)) {
     throw std::invalid_argument("fake mjpeg camera: bad size or rate");
   }
-  listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  const int one = 1;
-  ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(options_.port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 || ::listen(listen_fd_, 4) != 0) {
-    ::close(listen_fd_);
-    throw std::runtime_error("fake mjpeg camera: cannot listen on 127.0.0.1:" + std::to_string(options_.port));
-  }
-  socklen_t length = sizeof address;
-  ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length);
-  port_ = ntohs(address.sin_port);
+  const LoopbackListener listener = listen_on_loopback(options_.port, 4, "fake mjpeg camera");
+  listen_fd_ = listener.fd;
+  port_ = listener.port;
   thread_ = std::thread([this] { serve(); });
 }
 

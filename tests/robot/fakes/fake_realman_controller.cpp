@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "fakes/loopback_listener.h"
+
 namespace omni::robot::fakes {
 
 namespace {
@@ -32,17 +34,9 @@ sockaddr_in loopback(int port) {
 FakeRealmanController::FakeRealmanController(Options options) : options_(std::move(options)) {
   joints_ = options_.joints.empty() ? std::vector<std::int64_t>(options_.dof, 0) : options_.joints;
   if (joints_.size() != options_.dof) throw std::invalid_argument("fake realman: initial joints do not match dof");
-  listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  const int one = 1;
-  ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in address = loopback(options_.port);
-  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 || ::listen(listen_fd_, 4) != 0) {
-    ::close(listen_fd_);
-    throw std::runtime_error("fake realman: cannot listen on 127.0.0.1:" + std::to_string(options_.port));
-  }
-  socklen_t length = sizeof address;
-  ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&address), &length);
-  port_ = ntohs(address.sin_port);
+  const LoopbackListener listener = listen_on_loopback(options_.port, 4, "fake realman");
+  listen_fd_ = listener.fd;
+  port_ = listener.port;
   udp_fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (::pipe(wake_) != 0) throw std::runtime_error("fake realman: pipe");
   thread_ = std::thread([this] { serve(); });

@@ -10,7 +10,15 @@ if(NOT benchmark_FOUND)
   return()
 endif()
 
-set(OMNI_BENCH_SOURCES kernels_bench.cpp fma_peak.cpp conv_winograd_bench.cpp nn_kernels_bench.cpp)
+set(OMNI_BENCH_SOURCES kernels_bench.cpp fma_peak.cpp conv_winograd_bench.cpp nn_kernels_bench.cpp eigen_sgemm_peer.cpp)
+# The SGEMM peer: Eigen (the design card's linear-algebra package), vectorized for the build
+# machine as a user would build it (its benchmarks register only where that ISA runs).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# GCC 12 warns about its own avx512fintrin.h there (_mm512_undefined_*, GCC bug 105593, fixed
+# in 13): -Wno-maybe-uninitialized for this file only.
+if(NOT CMAKE_CROSSCOMPILING)
+  set_source_files_properties(eigen_sgemm_peer.cpp PROPERTIES COMPILE_OPTIONS "-march=native;-Wno-maybe-uninitialized")
+endif()
 # The FMA peak loops, like the micro-kernels, get their ISA's flags only.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   list(APPEND OMNI_BENCH_SOURCES fma_peak_avx2.cpp fma_peak_avx512.cpp)
@@ -22,7 +30,7 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
 endif()
 
 add_executable(omni_kernels_bench ${OMNI_BENCH_SOURCES})
-target_link_libraries(omni_kernels_bench PRIVATE omni benchmark::benchmark OpenMP::OpenMP_CXX)
+target_link_libraries(omni_kernels_bench PRIVATE omni benchmark::benchmark OpenMP::OpenMP_CXX Eigen3::Eigen)
 set_target_properties(omni_kernels_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 # Smoke mode for CI: every family runs briefly at one small shape; no timing is checked.

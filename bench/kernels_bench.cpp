@@ -2,6 +2,8 @@
 // measured FMA peak of its ISA and thread count:
 //   FmaPeak/<isa>/threads:T                 the register-resident FMA loop (the peak itself)
 //   Sgemm/<micro-kernel>/<shape>/threads:T  packed SGEMM, B prepacked, A packed per call
+//   Sgemm/eigen_<isa>/<shape>/threads:T     Eigen's matrix product at the same shapes, the peer
+//                                           (eigen_sgemm_peer.cpp)
 //   Conv/<resnet18 layer>/<ref|isa>/threads:T
 //                                           each distinct conv of ResNet18 at 1x3x224x224, as a
 //                                           FusedConv (bias + ReLU) through a Session, with the
@@ -13,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "eigen_sgemm_peer.h"
 #include "fma_peak.h"
 #include "gemm/sgemm.h"
 #include "gemm/sgemm_microkernels.h"
@@ -24,18 +27,6 @@ namespace omni::bench {
 namespace {
 
 using kernels::Isa;
-
-// GFLOPs: per second of wall-clock time (what a caller sees). peak_frac: GFLOP per second of
-// process CPU time over the FMA loop's GFLOP per CPU second of one core, so the fraction of
-// the peak of the cores the benchmark kept busy (with 2 threads: of 2 cores' peak; threads
-// spinning at a barrier count as busy). Time slices taken by other processes on a shared
-// machine count in neither. `cpu_seconds` is the process CPU time of the timed loop.
-void set_counters(benchmark::State& state, double flops_per_iteration, Isa isa, double cpu_seconds) {
-  const double flops = flops_per_iteration * static_cast<double>(state.iterations());
-  state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsRate);
-  const double peak = peak_gflops_per_cpu_second(isa);
-  if (peak > 0 && cpu_seconds > 0) state.counters["peak_frac"] = flops * 1e-9 / cpu_seconds / peak;
-}
 
 Isa best_isa() { return kernels::available_isas().back(); }
 
@@ -56,14 +47,9 @@ void fma_peak(benchmark::State& state, Isa isa, int threads) {
   set_counters(state, flops, isa, process_cpu_seconds() - cpu_start);
 }
 
-struct GemmShape {
-  const char* name;
-  int64_t m, n, k;
-};
-
 // Transformer linear layers (tokens x features) and ResNet18 convs as GEMMs (filters x pixels
 // x window).
-const GemmShape kGemmShapes[] = {
+const std::vector<GemmShape> kGemmShapes = {
     {"attn_proj_128x512x512", 128, 512, 512},   {"ffn_up_128x2048x512", 128, 2048, 512},
     {"ffn_down_128x512x2048", 128, 512, 2048},  {"decode_1x512x512", 1, 512, 512},
     {"square_256", 256, 256, 256},              {"square_1024", 1024, 1024, 1024},
@@ -157,6 +143,7 @@ void register_all() {
             ->Unit(benchmark::kMicrosecond);
       }
     }
+    register_eigen_sgemm(kGemmShapes, threads);
     for (const ConvLayer& l : kResNet18Convs) {
       for (Isa isa : isas) {
         benchmark::RegisterBenchmark(("Conv/" + std::string(l.name) + "/" +
@@ -171,6 +158,19 @@ void register_all() {
 }
 
 }  // namespace
+
+// GFLOPs: per second of wall-clock time (what a caller sees). peak_frac: GFLOP per second of
+// process CPU time over the FMA loop's GFLOP per CPU second of one core, so the fraction of
+// the peak of the cores the benchmark kept busy (with 2 threads: of 2 cores' peak; threads
+// spinning at a barrier count as busy). Time slices taken by other processes on a shared
+// machine count in neither. `cpu_seconds` is the process CPU time of the timed loop.
+void set_counters(benchmark::State& state, double flops_per_iteration, Isa isa, double cpu_seconds) {
+  const double flops = flops_per_iteration * static_cast<double>(state.iterations());
+  state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsRate);
+  const double peak = peak_gflops_per_cpu_second(isa);
+  if (peak > 0 && cpu_seconds > 0) state.counters["peak_frac"] = flops * 1e-9 / cpu_seconds / peak;
+}
+
 }  // namespace omni::bench
 
 int main(int argc, char** argv) {

@@ -1,5 +1,6 @@
 #include "omni/kernels/cpu_features.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -87,8 +88,10 @@ std::vector<Isa> available_isas() {
   return out;
 }
 
-Isa active_isa() {
-  const Isa limit = isa_cap();
+Isa active_isa() { return active_isa(Isa::kAvx512); }
+
+Isa active_isa(Isa session_limit) {
+  const Isa limit = std::min(isa_cap(), session_limit);
   Isa best = Isa::kReference;
   for (Isa isa : available_isas()) {
     if (static_cast<int>(isa) <= static_cast<int>(limit)) best = isa;

@@ -36,6 +36,8 @@ options:
   --runs N               timed runs after one warm-up run (default 10)
   --threads N            threads for run() (default 1)
   --reference            use the reference kernels only (the oracle; slow)
+  --isa NAME             the best instruction set the kernels may use: avx512, avx2, neon or
+                         reference (default: the CPU's best; OMNI_ISA caps it too)
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)
@@ -109,6 +111,11 @@ Options parse_args(int argc, char** argv) {
       o.session.threads = static_cast<int>(parse_int(a, next(), 1, 256));
     } else if (a == "--reference") {
       o.session.kernels = omni::KernelChoice::kReference;
+    } else if (a == "--isa") {
+      const std::string v = next();
+      const std::optional<omni::kernels::Isa> isa = omni::kernels::parse_isa(v);
+      if (!isa) usage_error("--isa takes avx512, avx2, neon or reference, got '" + v + "'");
+      o.session.max_isa = *isa;
     } else if (a == "--task") {
       o.task = next();
     } else if (a == "--dabn") {

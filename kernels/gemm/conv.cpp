@@ -59,7 +59,7 @@ using PackPanelFn = void (*)(const ConvGemmState&, const float*, int64_t, float*
 PackPanelFn im2col_packer(int width, int64_t stride);
 
 bool supports_conv_gemm(const PrepareContext& ctx, Isa isa) {
-  if (active_isa() != isa || !gemm::sgemm_microkernel(isa) || !im2col_packer(gemm::sgemm_microkernel(isa)->nr, 1)) {
+  if (ctx.isa() != isa || !gemm::sgemm_microkernel(isa) || !im2col_packer(gemm::sgemm_microkernel(isa)->nr, 1)) {
     return false;
   }
   const graph::Shape& x = ctx.input(0).shape;

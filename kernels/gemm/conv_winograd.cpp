@@ -170,7 +170,7 @@ bool winograd_wins(int64_t channels, int64_t filters, int64_t tiles, int64_t nr)
 }
 
 template <Isa kIsa> bool supports_winograd(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !winograd_applies(ctx, kIsa)) return false;
+  if (ctx.isa() != kIsa || !winograd_applies(ctx, kIsa)) return false;
   const int64_t filters = ctx.input(1).shape[0], tiles = tile_count(ctx);
   return winograd_wins(ctx.input(0).shape[1], filters, tiles, winograd_microkernel(kIsa, filters, tiles)->nr);
 }

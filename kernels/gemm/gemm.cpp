@@ -33,7 +33,7 @@ struct GemmState : KernelState {
 };
 
 template <Isa kIsa> bool supports_gemm(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
+  if (ctx.isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
   for (size_t i = 0; i < ctx.num_inputs(); ++i) {
     if (ctx.has_input(i) && ctx.input(i).dtype != DType::kFloat32) return false;
   }

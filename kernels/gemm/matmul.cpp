@@ -27,7 +27,7 @@ struct MatMulState : KernelState {
 };
 
 template <Isa kIsa> bool supports_matmul(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
+  if (ctx.isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
   return ctx.input(0).dtype == DType::kFloat32 && ctx.input(1).dtype == DType::kFloat32;
 }
 

@@ -45,7 +45,7 @@ struct RecurrentGemmState : KernelState {
 };
 
 template <Isa kIsa> bool supports_recurrent(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
+  if (ctx.isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
   if (ctx.has_input(4)) return false;  // sequence_lens: the reference
   for (size_t i : {1, 2, 3, 7}) {
     if (ctx.has_input(i) && !ctx.input(i).is_constant()) return false;

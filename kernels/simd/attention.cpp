@@ -44,8 +44,8 @@ struct SimdAttentionState : KernelState {
 };
 
 template <Isa kIsa>
-bool supports_attention(const PrepareContext&) {
-  return active_isa() == kIsa && attention_ops(kIsa) != nullptr;  // float32 is all the op takes
+bool supports_attention(const PrepareContext& ctx) {
+  return ctx.isa() == kIsa && attention_ops(kIsa) != nullptr;  // float32 is all the op takes
 }
 
 template <Isa kIsa>

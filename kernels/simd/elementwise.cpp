@@ -116,7 +116,7 @@ bool all_float(const PrepareContext& ctx) {
 
 template <Isa kIsa, BinaryOp kOp>
 bool supports_binary(const PrepareContext& ctx) {
-  return active_isa() == kIsa && elementwise_ops(kIsa) && all_float(ctx);
+  return ctx.isa() == kIsa && elementwise_ops(kIsa) && all_float(ctx);
 }
 
 template <Isa kIsa, BinaryOp kOp>
@@ -142,7 +142,7 @@ void run_binary(const RunContext& ctx) {
 
 template <Isa kIsa, UnaryOp kOp>
 bool supports_unary(const PrepareContext& ctx) {
-  return active_isa() == kIsa && elementwise_ops(kIsa) && all_float(ctx);
+  return ctx.isa() == kIsa && elementwise_ops(kIsa) && all_float(ctx);
 }
 
 template <Isa kIsa, UnaryOp kOp>

@@ -68,7 +68,7 @@ bool float_inputs(const PrepareContext& ctx) {
 
 template <Isa kIsa>
 bool supports_layer_norm(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !norm_ops(kIsa) || !float_inputs(ctx)) return false;
+  if (ctx.isa() != kIsa || !norm_ops(kIsa) || !float_inputs(ctx)) return false;
   const graph::Shape& x = ctx.input(0).shape;
   const int64_t size = graph::numel(graph::Shape(x.begin() + axis_of(ctx), x.end()));
   auto fits = [&](size_t i) {
@@ -116,7 +116,7 @@ void run_layer_norm(const RunContext& ctx) {
 
 template <Isa kIsa>
 bool supports_softmax(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !norm_ops(kIsa) || !float_inputs(ctx)) return false;
+  if (ctx.isa() != kIsa || !norm_ops(kIsa) || !float_inputs(ctx)) return false;
   return axis_of(ctx) == static_cast<int64_t>(ctx.input(0).shape.size()) - 1;
 }
 
@@ -141,7 +141,7 @@ void run_softmax(const RunContext& ctx) {
 
 template <Isa kIsa>
 bool supports_batch_norm(const PrepareContext& ctx) {
-  return active_isa() == kIsa && norm_ops(kIsa) && float_inputs(ctx) && ctx.num_outputs() == 1 &&
+  return ctx.isa() == kIsa && norm_ops(kIsa) && float_inputs(ctx) && ctx.num_outputs() == 1 &&
          ctx.node().attr_int("training_mode", 0) == 0;
 }
 

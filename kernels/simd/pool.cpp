@@ -46,7 +46,7 @@ struct SimdPoolState : KernelState {
 
 template <Isa kIsa, Pool kPool>
 bool supports_pool(const PrepareContext& ctx) {
-  if (active_isa() != kIsa || !pool_ops(kIsa) || ctx.input(0).dtype != DType::kFloat32) return false;
+  if (ctx.isa() != kIsa || !pool_ops(kIsa) || ctx.input(0).dtype != DType::kFloat32) return false;
   if constexpr (kPool == Pool::kMax || kPool == Pool::kAverage) {
     if (ctx.num_outputs() != 1 || ctx.input(0).shape.size() > 4) return false;  // Indices; 3-D
   }

@@ -64,7 +64,7 @@ py::tuple info_of(const omni::TensorView& t) {
 class PySession {
  public:
   PySession(const std::string& path, int threads, const std::optional<std::string>& precision, const std::string& kernels,
-            std::size_t max_arena_bytes) {
+            std::size_t max_arena_bytes, const std::optional<std::string>& isa) {
     if (precision && *precision != "fp32") {
       throw py::value_error("precision '" + *precision + "': this runtime runs fp32 models only (precision=None or 'fp32')");
     }
@@ -78,6 +78,11 @@ class PySession {
       options.kernels = omni::KernelChoice::kReference;
     } else {
       throw py::value_error("kernels must be 'fastest' or 'reference', got '" + kernels + "'");
+    }
+    if (isa) {
+      const std::optional<omni::kernels::Isa> parsed = omni::kernels::parse_isa(*isa);
+      if (!parsed) throw py::value_error("isa must be 'avx512', 'avx2', 'neon' or 'reference', got '" + *isa + "'");
+      options.max_isa = *parsed;
     }
     py::gil_scoped_release release;  // loading prepacks weights: may take a while
     session_.emplace(omni::Session::load(path, options));
@@ -204,14 +209,17 @@ PYBIND11_MODULE(_omni, m) {
 
   py::class_<PySession>(m, "Session", R"(A loaded model (omni::Session).
 
-Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0)
+Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, isa=None)
   precision: None or "fp32" (the only precision this runtime runs).
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.
+  isa: the best instruction set the kernels may use ("avx512", "avx2", "neon",
+    "reference"); None: the CPU's best (OMNI_ISA caps it too).
 Raises omni.Error (a RuntimeError) with the runtime's message for a bad file.)")
-      .def(py::init<const std::string&, int, const std::optional<std::string>&, const std::string&, std::size_t>(),
+      .def(py::init<const std::string&, int, const std::optional<std::string>&, const std::string&, std::size_t,
+                    const std::optional<std::string>&>(),
            py::arg("path"), py::arg("threads") = 1, py::arg("precision") = py::none(), py::arg("kernels") = "fastest",
-           py::arg("max_arena_bytes") = 0)
+           py::arg("max_arena_bytes") = 0, py::arg("isa") = py::none())
       .def_property_readonly("inputs", [](const PySession& s) { return s.infos(true); },
                              "[TensorInfo(name, dtype, shape)] of the model's inputs")
       .def_property_readonly("outputs", [](const PySession& s) { return s.infos(false); },

@@ -97,7 +97,7 @@ void Session::Impl::plan(const SessionOptions& options) {
   steps.resize(order.size());
   for (size_t k = 0; k < order.size(); ++k) {
     const graph::Node& node = graph.nodes[order[k]];
-    kernels::PrepareContext ctx(graph, node);
+    kernels::PrepareContext ctx(graph, node, kernels::active_isa(options.max_isa));
     auto& registry = kernels::KernelRegistry::global();
     const kernels::Kernel* kernel =
         options.kernels == KernelChoice::kReference ? registry.reference(node.op) : registry.select(ctx);

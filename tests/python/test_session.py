@@ -117,6 +117,13 @@ class SessionTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "'freeze' or 'adapt'"):
             self.session.set_dabn_mode("learn")
 
+    def test_isa_caps_this_sessions_kernels(self):
+        plain = omni.Session(golden_model("act"), isa="reference")
+        self.assertTrue(all("avx" not in kernel and "neon" not in kernel for _, kernel in plain.steps))
+        self.assertTrue(within_bound(plain.run(self.feeds)["actions"], self.session.run(self.feeds)["actions"]))
+        with self.assertRaisesRegex(ValueError, "isa must be"):
+            omni.Session(golden_model("act"), isa="sse")
+
     def test_runtime_errors_carry_the_runtime_message(self):
         with self.assertRaisesRegex(omni.Error, "task_a"):
             self.session.set_task("task_c")

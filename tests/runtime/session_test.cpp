@@ -181,6 +181,26 @@ TEST(Session, IsBitwiseIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_EQ(0, std::memcmp(one.data(), run_with(2).data(), one.size() * sizeof(float)));
 }
 
+TEST(Session, MaxIsaCapsTheKernelsOfThisSessionOnly) {
+  const kernels::Isa best = kernels::available_isas().back();
+  for (kernels::Isa isa : kernels::available_isas()) {
+    SessionOptions o;
+    o.max_isa = isa;
+    const Session s = Session::from_graph(relu_chain(2), o);
+    const std::string kernel = s.steps().at(0).kernel;
+    if (isa == kernels::Isa::kReference) {
+      EXPECT_EQ(kernel, "ref");
+    } else {
+      EXPECT_NE(kernel.find(kernels::isa_name(isa)), std::string::npos) << kernel << " under max_isa " << kernels::isa_name(isa);
+    }
+  }
+  // Nothing process-wide changed: a default session takes the CPU's best (unless OMNI_ISA caps it).
+  const Session plain = Session::from_graph(relu_chain(2));
+  if (kernels::isa_cap() >= best && best != kernels::Isa::kReference) {
+    EXPECT_NE(plain.steps().at(0).kernel.find(kernels::isa_name(best)), std::string::npos) << plain.steps()[0].kernel;
+  }
+}
+
 TEST(Session, RunTimedTimesEveryStepAndComputesWhatRunDoes) {
   Session s = Session::from_graph(relu_chain(4));
   const auto in = testing::random_floats(4 * 256, 5);

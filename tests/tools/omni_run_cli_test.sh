@@ -23,6 +23,8 @@ cmp -s "$T/out1/probabilities.npy" "$T/out2/probabilities.npy" || fail "1 and 2 
 expect 0 "profile over 3 runs \(median per step; sum of medians [0-9.]+ ms\)" -- \
   "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
 expect 0 "%  Conv '" -- "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
+expect 2 "--isa takes avx512, avx2, neon or reference, got 'sse'" -- "$RUN" "$T/demo.omni" --isa sse
+expect 0 "Conv '[^']*' +ref$" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --isa reference --steps
 
 expect 2 "does not combine with --steps or --profile" -- "$RUN" "$T/demo.omni" --json --profile
 "$RUN" "$T/demo.omni" --random-inputs --runs 2 --json --output-dir "$T/out3" > "$T/result.json" || fail "--json run failed"

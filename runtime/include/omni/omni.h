@@ -46,6 +46,7 @@
 #include "omni/dtype.h"
 #include "omni/error.h"
 #include "omni/graph/metadata.h"
+#include "omni/kernels/cpu_features.h"
 
 namespace omni {
 
@@ -118,6 +119,11 @@ struct SessionOptions {
   // more (a hostile one can declare terabytes in a few bytes) is refused at load with the
   // size it needs. 0: half of this machine's physical memory.
   size_t max_arena_bytes = 0;
+  // The best instruction set the optimized kernels may use: the session takes the best the
+  // CPU has that is neither above this nor above the process-wide cap (the environment
+  // variable OMNI_ISA, kernels::set_isa_cap). kReference gives the plain reference kernels'
+  // code paths wherever an optimized kernel would be ISA-specific.
+  kernels::Isa max_isa = kernels::Isa::kAvx512;
 };
 
 // Where the time and memory of a loaded session go.

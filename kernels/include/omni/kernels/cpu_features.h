@@ -1,8 +1,10 @@
 // What SIMD the CPU offers, and how much of it the optimized kernels may use.
 //
-// The kernels ask active_isa() in their supports() (at load), so a session keeps the code
-// path it was built with. The cap exists so tests and benchmarks can force every path on one
-// machine: the environment variable OMNI_ISA=reference|avx2|avx512|neon sets it at start-up,
+// A session chooses its kernels at load for one ISA (PrepareContext::isa(), what the kernels'
+// supports() ask): the best the CPU has that is neither above the session's
+// SessionOptions::max_isa nor above the process-wide cap, so it keeps that code path. The cap
+// exists so tests, benchmarks and users can force a path on one machine without touching
+// the code: the environment variable OMNI_ISA=reference|avx2|avx512|neon sets it at start-up,
 // set_isa_cap() changes it later. The active ISA is the best one the CPU has that is not
 // above the cap, in the order reference < neon < avx2 < avx512 (an x86 cap on aarch64 means
 // NEON; a cap of neon on x86 means the reference kernels).
@@ -33,8 +35,9 @@ bool isa_available(Isa isa);
 // The ISAs this CPU runs, reference first, best last.
 std::vector<Isa> available_isas();
 
-// The best available ISA not above the cap.
+// The best available ISA not above the cap (nor above `limit`).
 Isa active_isa();
+Isa active_isa(Isa limit);
 // Caps the ISA for kernels chosen from now on (sessions already loaded keep theirs).
 void set_isa_cap(Isa cap);
 Isa isa_cap();

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "omni/graph/graph.h"
+#include "omni/kernels/cpu_features.h"
 #include "omni/kernels/tensor_ref.h"
 
 namespace omni::kernels {
@@ -30,10 +31,13 @@ struct KernelState {
 
 class PrepareContext {
  public:
-  PrepareContext(const graph::Graph& graph, const graph::Node& node) : graph_(graph), node_(node) {}
+  // isa: what the session's kernels may use (cpu_features.h); by default the process-wide one.
+  PrepareContext(const graph::Graph& graph, const graph::Node& node, Isa isa = active_isa())
+      : graph_(graph), node_(node), isa_(isa) {}
 
   const graph::Node& node() const { return node_; }
   const graph::Graph& graph() const { return graph_; }
+  Isa isa() const { return isa_; }
   size_t num_inputs() const { return node_.inputs.size(); }
   size_t num_outputs() const { return node_.outputs.size(); }
   bool has_input(size_t i) const { return node_.has_input(i); }
@@ -45,6 +49,7 @@ class PrepareContext {
  private:
   const graph::Graph& graph_;
   const graph::Node& node_;
+  Isa isa_;
 };
 
 struct RunContext {

@@ -16,6 +16,7 @@
 #include <cstring>
 
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/recurrent_params.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 
@@ -33,9 +34,7 @@ struct Direction {
 };
 
 struct RecurrentGemmState : KernelState {
-  bool lstm = true, linear_before_reset = false, reverse = false;
-  int64_t gates = 4, hidden = 0, dirs = 1, seq = 0, batch = 0, input = 0, layout = 0;
-  float clip = 0;
+  RecurrentParams p;
   SgemmPlan x_plan;   // [seq * batch, input] x [input, G * H]
   SgemmPlan h_plan;   // [batch, H] x [H, recurrent columns]
   SgemmPlan rh_plan;  // GRU lbr 0: [batch, H] x [H, H]
@@ -54,37 +53,25 @@ template <Isa kIsa> bool supports_recurrent(const PrepareContext& ctx) {
 }
 
 template <Isa kIsa> std::unique_ptr<KernelState> prepare_recurrent(const PrepareContext& ctx) {
-  const graph::Node& node = ctx.node();
   auto s = std::make_unique<RecurrentGemmState>();
-  s->lstm = node.op == "LSTM";
-  s->gates = s->lstm ? 4 : 3;
-  s->linear_before_reset = !s->lstm && node.attr_int("linear_before_reset", 0) != 0;
-  s->hidden = node.attr_int("hidden_size", 0);
-  const std::string direction = node.attr_string("direction", "forward");
-  s->dirs = direction == "bidirectional" ? 2 : 1;
-  s->reverse = direction == "reverse";
-  s->layout = node.attr_int("layout", 0);
-  if (const graph::AttrValue* clip = node.find_attr("clip")) s->clip = std::get<float>(*clip);
-  const graph::Shape& x = ctx.input(0).shape;
-  s->seq = s->layout == 0 ? x[0] : x[1];
-  s->batch = s->layout == 0 ? x[1] : x[0];
-  s->input = x[2];
-  const int64_t H = s->hidden, G = s->gates, GH = G * H;
-  const bool split_h = !s->lstm && !s->linear_before_reset;
+  s->p = recurrent_params(ctx);
+  const RecurrentParams& rp = s->p;
+  const int64_t H = rp.hidden, G = rp.gates, GH = G * H;
+  const bool split_h = !rp.lstm && !rp.linear_before_reset;
   s->recurrent_columns = split_h ? 2 * H : GH;
-  s->x_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, s->seq * s->batch), s->seq * s->batch, GH, s->input);
-  s->h_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, s->batch), s->batch, s->recurrent_columns, H);
-  if (split_h) s->rh_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, s->batch), s->batch, H, H);
+  s->x_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, rp.seq * rp.batch), rp.seq * rp.batch, GH, rp.input);
+  s->h_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, rp.batch), rp.batch, s->recurrent_columns, H);
+  if (split_h) s->rh_plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, rp.batch), rp.batch, H, H);
 
   const float* w = ctx.input(1).constant->as<float>();
   const float* r = ctx.input(2).constant->as<float>();
   const float* b = ctx.has_input(3) ? ctx.input(3).constant->as<float>() : nullptr;
-  const float* p = s->lstm && ctx.has_input(7) && ctx.input(7).is_constant() ? ctx.input(7).constant->as<float>() : nullptr;
-  for (int64_t d = 0; d < s->dirs; ++d) {
+  const float* p = rp.lstm && ctx.has_input(7) ? ctx.input(7).constant->as<float>() : nullptr;
+  for (int64_t d = 0; d < rp.dirs; ++d) {
     Direction& dir = s->direction.emplace_back();
     // B[k][n] = W[n][k]: W^T as strides.
     dir.w_packed = gemm::AlignedFloats(s->x_plan.packed_b_floats());
-    s->x_plan.pack_b({w + d * GH * s->input, 1, s->input}, dir.w_packed.data());
+    s->x_plan.pack_b({w + d * GH * rp.input, 1, rp.input}, dir.w_packed.data());
     dir.r_packed = gemm::AlignedFloats(s->h_plan.packed_b_floats());
     s->h_plan.pack_b({r + d * GH * H, 1, H}, dir.r_packed.data());
     if (split_h) {
@@ -95,7 +82,7 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_recurrent(const Prepare
     dir.r_h_bias.assign(static_cast<size_t>(H), 0.0f);
     for (int64_t q = 0; b && q < GH; ++q) {
       const float wb = b[d * 2 * GH + q], rb = b[d * 2 * GH + GH + q];
-      const bool h_gate_of_gru = !s->lstm && q >= 2 * H;
+      const bool h_gate_of_gru = !rp.lstm && q >= 2 * H;
       dir.x_bias[static_cast<size_t>(q)] = h_gate_of_gru ? wb : wb + rb;
       if (h_gate_of_gru) dir.r_h_bias[static_cast<size_t>(q - 2 * H)] = rb;
     }
@@ -106,7 +93,7 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_recurrent(const Prepare
                              split_h ? s->rh_plan.packed_a_floats() : size_t{0}});
   // Scratch: the projections [seq * batch, G * H], the step's gates [batch, G * H], h, c,
   // r . h and its product with R_h [batch, H] each, then the packing buffer.
-  const size_t floats = static_cast<size_t>(s->seq * s->batch * GH + s->batch * GH + 4 * s->batch * H);
+  const size_t floats = static_cast<size_t>(rp.seq * rp.batch * GH + rp.batch * GH + 4 * rp.batch * H);
   s->scratch_bytes = (floats + 16 + s->pack_floats) * sizeof(float);
   return s;
 }
@@ -114,7 +101,8 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_recurrent(const Prepare
 float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 
 void run_recurrent(const RunContext& ctx) {
-  const auto& s = ctx.state_as<RecurrentGemmState>();
+  const auto& state = ctx.state_as<RecurrentGemmState>();
+  const RecurrentParams& s = state.p;
   const int64_t H = s.hidden, GH = s.gates * H, B = s.batch;
   const float* x = ctx.inputs[0].as<const float>();
   const float* h0 = ctx.inputs.size() > 5 ? static_cast<const float*>(ctx.inputs[5].data) : nullptr;
@@ -132,34 +120,28 @@ void run_recurrent(const RunContext& ctx) {
   const auto base = reinterpret_cast<std::uintptr_t>(reset_term + B * H);
   float* pack = reinterpret_cast<float*>((base + 63) / 64 * 64);
   const auto clipped = [&](float v) { return s.clip > 0 ? std::clamp(v, -s.clip, s.clip) : v; };
-  // Row of (t, b) in X, the projections, and Y; state (d, b).
-  const auto row = [&](int64_t t, int64_t b) { return s.layout == 0 ? t * B + b : b * s.seq + t; };
-  const auto y_at = [&](int64_t t, int64_t d, int64_t b) {
-    return (s.layout == 0 ? (t * s.dirs + d) * B + b : (b * s.seq + t) * s.dirs + d) * H;
-  };
-  const auto state_at = [&](int64_t d, int64_t b) { return (s.layout == 0 ? d * B + b : b * s.dirs + d) * H; };
 
   for (int64_t d = 0; d < s.dirs; ++d) {
-    const Direction& dir = s.direction[static_cast<size_t>(d)];
+    const Direction& dir = state.direction[static_cast<size_t>(d)];
     gemm::SgemmEpilogue bias;
     bias.col_shift = dir.x_bias.data();
-    gemm::sgemm(s.x_plan, {x, s.input, 1}, nullptr, {}, dir.w_packed.data(), projected, GH, bias, pack, ctx.threads);
+    gemm::sgemm(state.x_plan, {x, s.input, 1}, nullptr, {}, dir.w_packed.data(), projected, GH, bias, pack, ctx.threads);
     for (int64_t b = 0; b < B; ++b) {
       for (int64_t j = 0; j < H; ++j) {
-        h[b * H + j] = h0 ? h0[state_at(d, b) + j] : 0.0f;
-        c[b * H + j] = c0 ? c0[state_at(d, b) + j] : 0.0f;
+        h[b * H + j] = h0 ? h0[s.state_at(d, b) + j] : 0.0f;
+        c[b * H + j] = c0 ? c0[s.state_at(d, b) + j] : 0.0f;
       }
     }
-    const bool backwards = s.reverse || d == 1;
+    const bool backwards = s.backwards(d);
     for (int64_t step = 0; step < s.seq; ++step) {
       const int64_t t = backwards ? s.seq - 1 - step : step;
       // gates = h R^T (LSTM: + this step's projection, rows t of every batch row).
       gemm::SgemmEpilogue add_projection;
       if (s.lstm) {
-        add_projection.residual = projected + row(t, 0) * GH;
+        add_projection.residual = projected + s.x_row(t, 0) * GH;
         add_projection.ld_residual = (s.layout == 0 ? 1 : s.seq) * GH;  // batch rows apart in the projections
       }
-      gemm::sgemm(s.h_plan, {h, H, 1}, nullptr, {}, dir.r_packed.data(), gates, GH,
+      gemm::sgemm(state.h_plan, {h, H, 1}, nullptr, {}, dir.r_packed.data(), gates, GH,
                   add_projection, pack, ctx.threads);
       if (s.lstm) {  // gates i, o, f, c; peepholes i, o, f
         for (int64_t b = 0; b < B; ++b) {
@@ -177,7 +159,7 @@ void run_recurrent(const RunContext& ctx) {
       } else {  // gates z, r, h
         if (!s.linear_before_reset) {
           for (int64_t b = 0; b < B; ++b) {
-            const float* xp = projected + row(t, b) * GH;
+            const float* xp = projected + s.x_row(t, b) * GH;
             for (int64_t j = 0; j < H; ++j) {
               reset_h[b * H + j] = sigmoid(clipped(gates[b * GH + H + j] + xp[H + j])) * h[b * H + j];
             }
@@ -185,12 +167,12 @@ void run_recurrent(const RunContext& ctx) {
           // The h gate's recurrent term (r . h) R_h^T + Rb_h, after the reset gate.
           gemm::SgemmEpilogue r_bias;
           r_bias.col_shift = dir.r_h_bias.data();
-          gemm::sgemm(s.rh_plan, {reset_h, H, 1}, nullptr, {}, dir.r_h_packed.data(), reset_term, H, r_bias, pack,
+          gemm::sgemm(state.rh_plan, {reset_h, H, 1}, nullptr, {}, dir.r_h_packed.data(), reset_term, H, r_bias, pack,
                       ctx.threads);
         }
         for (int64_t b = 0; b < B; ++b) {
           const float* g = gates + b * GH;
-          const float* xp = projected + row(t, b) * GH;
+          const float* xp = projected + s.x_row(t, b) * GH;
           for (int64_t j = 0; j < H; ++j) {
             const float r_j = sigmoid(clipped(g[H + j] + xp[H + j]));
             const float recurrent = s.linear_before_reset ? r_j * (g[2 * H + j] + dir.r_h_bias[j]) : reset_term[b * H + j];
@@ -200,11 +182,11 @@ void run_recurrent(const RunContext& ctx) {
           }
         }
       }
-      for (int64_t b = 0; b < B; ++b) std::memcpy(y + y_at(t, d, b), h + b * H, static_cast<size_t>(H) * sizeof(float));
+      for (int64_t b = 0; b < B; ++b) std::memcpy(y + s.y_at(t, d, b), h + b * H, static_cast<size_t>(H) * sizeof(float));
     }
     for (int64_t b = 0; b < B; ++b) {
-      if (y_h) std::memcpy(y_h + state_at(d, b), h + b * H, static_cast<size_t>(H) * sizeof(float));
-      if (y_c) std::memcpy(y_c + state_at(d, b), c + b * H, static_cast<size_t>(H) * sizeof(float));
+      if (y_h) std::memcpy(y_h + s.state_at(d, b), h + b * H, static_cast<size_t>(H) * sizeof(float));
+      if (y_c) std::memcpy(y_c + s.state_at(d, b), c + b * H, static_cast<size_t>(H) * sizeof(float));
     }
   }
 }

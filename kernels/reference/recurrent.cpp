@@ -6,50 +6,26 @@
 #include <cstring>
 
 #include "omni/kernels/index_util.h"
+#include "omni/kernels/recurrent_params.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
 namespace {
 
 struct RecurrentState : KernelState {
-  bool lstm = true;
-  bool linear_before_reset = false;  // GRU
-  int64_t gates = 4, hidden = 0, dirs = 1, seq = 0, batch = 0, input = 0, layout = 0;
-  bool reverse = false;  // one direction, run backwards
-  float clip = 0;        // 0: no clipping
+  RecurrentParams p;
   std::vector<int64_t> lengths;  // per batch row
-
-  int64_t x_at(int64_t t, int64_t b) const { return (layout == 0 ? t * batch + b : b * seq + t) * input; }
-  int64_t y_at(int64_t t, int64_t d, int64_t b) const {
-    return (layout == 0 ? (t * dirs + d) * batch + b : (b * seq + t) * dirs + d) * hidden;
-  }
-  int64_t state_at(int64_t d, int64_t b) const { return (layout == 0 ? d * batch + b : b * dirs + d) * hidden; }
 };
 
-std::unique_ptr<KernelState> prepare_recurrent(const PrepareContext& ctx, bool lstm) {
-  const graph::Node& node = ctx.node();
+std::unique_ptr<KernelState> prepare_recurrent(const PrepareContext& ctx) {
   auto s = std::make_unique<RecurrentState>();
-  s->lstm = lstm;
-  s->gates = lstm ? 4 : 3;
-  s->linear_before_reset = !lstm && node.attr_int("linear_before_reset", 0) != 0;
-  s->hidden = node.attr_int("hidden_size", 0);
-  const std::string direction = node.attr_string("direction", "forward");
-  s->dirs = direction == "bidirectional" ? 2 : 1;
-  s->reverse = direction == "reverse";
-  s->layout = node.attr_int("layout", 0);
-  if (const graph::AttrValue* clip = node.find_attr("clip")) s->clip = std::get<float>(*clip);
-  const graph::Shape& x = ctx.input(0).shape;
-  s->seq = s->layout == 0 ? x[0] : x[1];
-  s->batch = s->layout == 0 ? x[1] : x[0];
-  s->input = x[2];
-  s->lengths = ctx.has_input(4) ? constant_ints(ctx, 4) : std::vector<int64_t>(static_cast<size_t>(s->batch), s->seq);
+  s->p = recurrent_params(ctx);
+  const RecurrentParams& p = s->p;
+  s->lengths = ctx.has_input(4) ? constant_ints(ctx, 4) : std::vector<int64_t>(static_cast<size_t>(p.batch), p.seq);
   // h, c, the gates' pre-activations and GRU's r (.) h, as doubles.
-  s->scratch_bytes = static_cast<size_t>(3 * s->hidden + s->gates * s->hidden) * sizeof(double);
+  s->scratch_bytes = static_cast<size_t>(3 * p.hidden + p.gates * p.hidden) * sizeof(double);
   return s;
 }
-
-std::unique_ptr<KernelState> prepare_lstm(const PrepareContext& ctx) { return prepare_recurrent(ctx, true); }
-std::unique_ptr<KernelState> prepare_gru(const PrepareContext& ctx) { return prepare_recurrent(ctx, false); }
 
 double sigmoid(double v) { return 1.0 / (1.0 + std::exp(-v)); }
 
@@ -58,7 +34,8 @@ const float* data(const RunContext& ctx, size_t i) {
 }
 
 void run_recurrent(const RunContext& ctx) {
-  const RecurrentState& s = ctx.state_as<RecurrentState>();
+  const RecurrentState& state = ctx.state_as<RecurrentState>();
+  const RecurrentParams& s = state.p;
   const float* x = data(ctx, 0);
   const float* w = data(ctx, 1);
   const float* r = data(ctx, 2);
@@ -84,7 +61,7 @@ void run_recurrent(const RunContext& ctx) {
   std::memset(y, 0, ctx.outputs[0].numel * sizeof(float));  // steps past a row's length stay 0
 
   for (int64_t d = 0; d < s.dirs; ++d) {
-    const bool backwards = s.reverse || d == 1;
+    const bool backwards = s.backwards(d);
     const float* wd = w + d * G * H * s.input;
     const float* rd = r + d * G * H * H;
     for (int64_t b = 0; b < s.batch; ++b) {
@@ -92,10 +69,10 @@ void run_recurrent(const RunContext& ctx) {
         h[j] = h0 ? h0[s.state_at(d, b) + j] : 0.0;
         c[j] = c0 ? c0[s.state_at(d, b) + j] : 0.0;
       }
-      const int64_t len = s.lengths[static_cast<size_t>(b)];
+      const int64_t len = state.lengths[static_cast<size_t>(b)];
       for (int64_t step = 0; step < len; ++step) {
         const int64_t t = backwards ? len - 1 - step : step;
-        const float* xt = x + s.x_at(t, b);
+        const float* xt = x + s.x_row(t, b) * s.input;
         for (int64_t q = 0; q < G * H; ++q) {
           double v = 0;
           const float* wrow = wd + q * s.input;
@@ -147,7 +124,7 @@ void run_recurrent(const RunContext& ctx) {
 
 }  // namespace
 
-OMNI_REGISTER_KERNEL(lstm_ref, {.op = "LSTM", .name = "ref", .prepare = prepare_lstm, .run = run_recurrent});
-OMNI_REGISTER_KERNEL(gru_ref, {.op = "GRU", .name = "ref", .prepare = prepare_gru, .run = run_recurrent});
+OMNI_REGISTER_KERNEL(lstm_ref, {.op = "LSTM", .name = "ref", .prepare = prepare_recurrent, .run = run_recurrent});
+OMNI_REGISTER_KERNEL(gru_ref, {.op = "GRU", .name = "ref", .prepare = prepare_recurrent, .run = run_recurrent});
 
 }  // namespace omni::kernels

@@ -375,11 +375,18 @@ bool read_sim(hid_t file, const std::string& path) {
   H5Handle type = checked_handle(H5Aget_type(attribute.get()), H5Tclose, path, "cannot open attribute sim");
   const H5T_class_t klass = H5Tget_class(type.get());
   if (klass == H5T_ENUM || klass == H5T_BITFIELD) {
-    H5Handle native =
-        checked_handle(H5Tget_native_type(type.get(), H5T_DIR_ASCEND), H5Tclose, path, "cannot read attribute sim");
+    // Read as stored (the file's own type: no conversion), any byte order: only zero or not
+    // matters. An enum whose size is not its base type's is malformed: HDF5 1.10.8 then
+    // overflows its member table when it compares or converts the type (found by the
+    // episode_file fuzz target, tests/fuzz/regressions/episode_file/), so it is refused first.
     std::array<unsigned char, 16> bytes{};
-    if (H5Tget_size(native.get()) > bytes.size()) fail(path, "attribute sim is not a bool");
-    checked(H5Aread(attribute.get(), native.get(), bytes.data()), path, "cannot read attribute sim");
+    const size_t size = H5Tget_size(type.get());
+    if (size == 0 || size > bytes.size()) fail(path, "attribute sim is not a bool");
+    if (klass == H5T_ENUM) {
+      H5Handle base = checked_handle(H5Tget_super(type.get()), H5Tclose, path, "attribute sim: malformed enum");
+      if (H5Tget_size(base.get()) != size || H5Tget_nmembers(type.get()) < 0) fail(path, "attribute sim: malformed enum");
+    }
+    checked(H5Aread(attribute.get(), type.get(), bytes.data()), path, "cannot read attribute sim");
     for (unsigned char b : bytes) {
       if (b != 0) return true;
     }

@@ -8,6 +8,7 @@
 #   scripts/fuzz.sh all 30              # every target, 30 s each (what scripts/test.sh runs)
 #   scripts/fuzz.sh onnx_import 600     # one target, ten minutes
 #   scripts/fuzz.sh --list
+#   OMNI_FUZZ_SKIP="episode_file" scripts/fuzz.sh all 30   # all but the named targets
 #   OMNI_FUZZ_SEED=1 scripts/fuzz.sh all 30   # a fixed mutation seed (CI's: the same inputs in
 #                                            #   the same order on every run, as far as time goes)
 # Ends with a table: executions, coverage (edges), features, corpus size, findings.
@@ -15,13 +16,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 TARGETS=(model_file npy onnx_import config realman_reply inspire_frame linkerhand_can episode_file)
-usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; }
 case "${1:-}" in
   -h|--help|"") usage; [ -n "${1:-}" ]; exit $? ;;
   --list) printf '%s\n' "${TARGETS[@]}"; exit 0 ;;
 esac
 if [ "$1" = all ]; then
-  targets=("${TARGETS[@]}")
+  targets=()
+  for t in "${TARGETS[@]}"; do  # OMNI_FUZZ_SKIP: names left out of "all"
+    [[ " ${OMNI_FUZZ_SKIP:-} " == *" $t "* ]] || targets+=("$t")
+  done
 elif printf '%s\n' "${TARGETS[@]}" | grep -qx "$1"; then
   targets=("$1")
 else
@@ -49,9 +53,17 @@ for t in "${targets[@]}"; do
   touch "$BUILD/logs/.start"  # findings are the files newer than this
   echo "== $t: ${SECONDS_EACH} s"
   # -rss_limit_mb: a hostile input that makes us allocate gigabytes is a finding too.
+  # episode_file: HDF5 itself asks malloc for terabytes when a corrupt object header says so
+  # (inside H5Fopen, before our code sees the file); there malloc may fail, as it does without
+  # ASan, and HDF5 reports the file unreadable. Memory really used still counts (-rss_limit_mb).
+  extra=() target_asan="$ASAN_OPTIONS"
+  if [ "$t" = episode_file ]; then
+    extra=(-malloc_limit_mb=1000000000)
+    target_asan="$ASAN_OPTIONS:allocator_may_return_null=1"
+  fi
   set +e
-  "$BUILD/fuzz/${t}_fuzz" "$corpus" "tests/fuzz/corpus/$t" -max_total_time="$SECONDS_EACH" -timeout=10 \
-    -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$crashes/" "${seed[@]}" > "$log" 2>&1
+  ASAN_OPTIONS="$target_asan" "$BUILD/fuzz/${t}_fuzz" "$corpus" "tests/fuzz/corpus/$t" -max_total_time="$SECONDS_EACH" \
+    -timeout=10 -rss_limit_mb=2048 "${extra[@]}" -print_final_stats=1 -artifact_prefix="$crashes/" "${seed[@]}" > "$log" 2>&1
   rc=$?
   set -e
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

@@ -20,24 +20,31 @@ SLOW=(-LE slow)
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${SLOW[@]}" "$@"
 
 if [ "${OMNI_SKIP_SANITIZERS:-0}" != 1 ]; then
+  # The sanitizer builds: -O1 with line tables only (-g1) is what the sanitizers need (ASan's
+  # recommended level; reports keep file:line) and compiles faster than -O2 -g.
+  SANITIZER_FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
+                   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the suite built and run under them"
   # (Without the allocation-counting tests, whose malloc hooks clash with the sanitizer
-  # runtime, and the full-size parity run, which the golden parity cases cover at small size.)
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOMNI_SANITIZE=address,undefined \
+  # runtime; the full-size parity run, which the golden parity cases cover at small size; and
+  # the Python-driven pipelines, torch.reference_policy (Python only) and the experiments
+  # smoke (the binaries it drives run under the sanitizers in cli.omni_robot).)
+  cmake -S . -B build-asan -G Ninja "${SANITIZER_FLAGS[@]}" -DOMNI_SANITIZE=address,undefined \
     -DOMNI_BUILD_BENCH=OFF > /dev/null
   cmake --build build-asan -j "$(nproc)"
   # Slow unwinding on malloc: the third-party leaks suppressed in tests/sanitizers/lsan.supp
   # come through libraries built without frame pointers.
   ASAN_OPTIONS=fast_unwind_on_malloc=0 LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp" \
     UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE slow -E '^parity[.]full_size' "$@"
+    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE 'slow|python' \
+      -E '^parity[.]full_size|^cli[.]experiments_smoke$' "$@"
 
   echo "== ThreadSanitizer: the threaded tests (loop stages, drivers end to end, kernels and the policy at 2-4 threads)"
   # clang, for its OpenMP runtime: libomp's tool interface lets Archer (libarcher.so, from
   # libomp-14-dev) tell ThreadSanitizer what OpenMP's barriers and tasks synchronize; the
   # runtime itself is not instrumented, so its own accesses are ignored
   # (ignore_noninstrumented_modules). No suppressions.
-  CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOMNI_SANITIZE=thread \
+  CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja "${SANITIZER_FLAGS[@]}" -DOMNI_SANITIZE=thread \
     -DOMNI_BUILD_BENCH=OFF > /dev/null
   cmake --build build-tsan -j "$(nproc)" --target omni_threaded_tests
   archer="$(dirname "$(readlink -f "$(command -v clang)")")/../lib/libarcher.so"
@@ -48,7 +55,11 @@ fi
 
 if [ "${OMNI_FUZZ_SECONDS:-30}" != 0 ]; then
   echo "== libFuzzer: every fuzz target for ${OMNI_FUZZ_SECONDS:-30} s (scripts/fuzz.sh)"
-  OMNI_FUZZ_SEED=${OMNI_FUZZ_SEED:-1} ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
+  # Not episode_file: within 30 s it reaches inputs on which Debian's HDF5 1.10.8 itself hangs
+  # (H5HG_read on a corrupt global heap); our findings there are fixed and replayed from
+  # tests/fuzz/regressions/episode_file by ctest. Fuzz it by hand: scripts/fuzz.sh episode_file 600.
+  OMNI_FUZZ_SKIP=${OMNI_FUZZ_SKIP-episode_file} OMNI_FUZZ_SEED=${OMNI_FUZZ_SEED:-1} \
+    ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
 fi
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then

@@ -34,4 +34,10 @@ if(TARGET omni_robot_core)
   omni_add_fuzz_target(inspire_frame omni_robot_core)
   omni_add_fuzz_target(linkerhand_can omni_robot_core)
   omni_add_fuzz_target(episode_file omni_robot_core)
+  # HDF5 asks malloc for terabytes on a corrupt object header (scripts/fuzz.sh says why that
+  # may fail there): under ASan the replay lets it fail too.
+  if(TARGET episode_file_fuzz AND NOT OMNI_FUZZ)
+    set_tests_properties(fuzz.episode_file PROPERTIES
+                         ENVIRONMENT "ASAN_OPTIONS=fast_unwind_on_malloc=0:allocator_may_return_null=1")
+  endif()
 endif()

@@ -288,6 +288,46 @@ TEST(EpisodeFile, RejectsFilesThatAreNotEpisodes) {
                   "is not a dataset");
 }
 
+// The task string's characters live in a global heap collection; Debian's HDF5 1.10.8 loops
+// forever on a free-space object of size 0 there and copies past its buffer when an object is
+// longer than the string. Each corruption is refused before HDF5 loads the collection.
+TEST(EpisodeFile, RefusesACorruptGlobalHeapBeforeHdf5ReadsIt) {
+  const fs::path dir = temp_dir("global_heap");
+  write_test_episode((dir / "whole.hdf5").string(), 2);
+  std::string bytes;
+  {
+    std::ifstream in(dir / "whole.hdf5", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::size_t heap = bytes.find(std::string("GCOL\x01", 5));
+  ASSERT_NE(heap, std::string::npos);
+  // Collection header 16 bytes; object 1 ("pick": header 16 bytes, data padded to 8) at +16,
+  // then the free space (index 0) at +40, its size field 8 bytes into its header.
+  ASSERT_EQ(bytes[heap + 16], 1);
+  ASSERT_EQ(bytes[heap + 24], 4);
+  ASSERT_EQ(bytes.substr(heap + 32, 4), "pick");
+  ASSERT_EQ(bytes[heap + 40], 0);
+  auto corrupt = [&](const std::string& name, std::size_t offset, char value) {
+    std::string changed = bytes;
+    changed[heap + offset] = value;
+    std::ofstream(dir / name, std::ios::binary) << changed;
+    return dir / name;
+  };
+  auto clear_size = [&](const std::string& name, std::size_t offset) {
+    std::string changed = bytes;
+    std::fill_n(changed.begin() + static_cast<std::ptrdiff_t>(heap + offset), 8, '\0');
+    std::ofstream(dir / name, std::ios::binary) << changed;
+    return dir / name;
+  };
+  expect_rejected(clear_size("empty_free_space.hdf5", 48), "attribute task: a global heap object's size 0 is corrupt");
+  expect_rejected(corrupt("longer_object.hdf5", 24, 5), "the string's length 4 is not its global heap object's size 5");
+  expect_rejected(corrupt("other_index.hdf5", 16, 2), "the global heap has no object 1");
+  expect_rejected(corrupt("bad_signature.hdf5", 0, 'X'), "no global heap collection");
+  expect_rejected(corrupt("huge_collection.hdf5", 15, 1), "does not fit the file");
+  // The untouched file still reads.
+  EXPECT_EQ(EpisodeReader((dir / "whole.hdf5").string()).task(), "pick");
+}
+
 TEST(EpisodeFile, WriterRejectsWrongSizes) {
   const fs::path path = temp_dir("writer_reject") / "episode.hdf5";
   EXPECT_THROW(EpisodeWriter(path.string(), {}, 13, true), Error);

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "omni/durable_file.h"
+#include "record/hdf5_global_heap.h"
 
 namespace omni::robot {
 
@@ -411,6 +412,7 @@ std::string read_task(hid_t file, const std::string& path) {
   H5Handle space = checked_handle(H5Aget_space(attribute.get()), H5Sclose, path, "cannot open attribute task");
   if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1) return {};
   if (H5Tis_variable_str(type.get()) > 0) {
+    check_variable_length_string(file, attribute.get(), path, "task");
     H5Handle memory = checked_handle(H5Tcopy(H5T_C_S1), H5Tclose, path, "cannot read attribute task");
     H5Tset_size(memory.get(), H5T_VARIABLE);
     H5Tset_cset(memory.get(), H5Tget_cset(type.get()));

@@ -55,11 +55,7 @@ fi
 
 if [ "${OMNI_FUZZ_SECONDS:-30}" != 0 ]; then
   echo "== libFuzzer: every fuzz target for ${OMNI_FUZZ_SECONDS:-30} s (scripts/fuzz.sh)"
-  # Not episode_file: within 30 s it reaches inputs on which Debian's HDF5 1.10.8 itself hangs
-  # (H5HG_read on a corrupt global heap); our findings there are fixed and replayed from
-  # tests/fuzz/regressions/episode_file by ctest. Fuzz it by hand: scripts/fuzz.sh episode_file 600.
-  OMNI_FUZZ_SKIP=${OMNI_FUZZ_SKIP-episode_file} OMNI_FUZZ_SEED=${OMNI_FUZZ_SEED:-1} \
-    ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
+  OMNI_FUZZ_SEED=${OMNI_FUZZ_SEED:-1} ./scripts/fuzz.sh all "${OMNI_FUZZ_SECONDS:-30}"
 fi
 
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then

@@ -288,17 +288,32 @@ TEST(EpisodeFile, RejectsFilesThatAreNotEpisodes) {
                   "is not a dataset");
 }
 
+// A written episode's bytes, and copies of them with some bytes changed (for the checks that
+// run before HDF5 decodes a structure).
+struct EpisodeBytes {
+  fs::path dir;
+  std::string bytes;
+
+  explicit EpisodeBytes(const fs::path& folder) : dir(folder) {
+    write_test_episode((dir / "whole.hdf5").string(), 2);
+    std::ifstream in(dir / "whole.hdf5", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  // A copy named `name` with `count` bytes from `offset` set to `value`.
+  fs::path changed(const std::string& name, std::size_t offset, char value, std::size_t count = 1) const {
+    std::string copy = bytes;
+    std::fill_n(copy.begin() + static_cast<std::ptrdiff_t>(offset), count, value);
+    std::ofstream(dir / name, std::ios::binary) << copy;
+    return dir / name;
+  }
+};
+
 // The task string's characters live in a global heap collection; Debian's HDF5 1.10.8 loops
 // forever on a free-space object of size 0 there and copies past its buffer when an object is
 // longer than the string. Each corruption is refused before HDF5 loads the collection.
 TEST(EpisodeFile, RefusesACorruptGlobalHeapBeforeHdf5ReadsIt) {
-  const fs::path dir = temp_dir("global_heap");
-  write_test_episode((dir / "whole.hdf5").string(), 2);
-  std::string bytes;
-  {
-    std::ifstream in(dir / "whole.hdf5", std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  const EpisodeBytes episode(temp_dir("global_heap"));
+  const std::string& bytes = episode.bytes;
   const std::size_t heap = bytes.find(std::string("GCOL\x01", 5));
   ASSERT_NE(heap, std::string::npos);
   // Collection header 16 bytes; object 1 ("pick": header 16 bytes, data padded to 8) at +16,
@@ -307,25 +322,39 @@ TEST(EpisodeFile, RefusesACorruptGlobalHeapBeforeHdf5ReadsIt) {
   ASSERT_EQ(bytes[heap + 24], 4);
   ASSERT_EQ(bytes.substr(heap + 32, 4), "pick");
   ASSERT_EQ(bytes[heap + 40], 0);
-  auto corrupt = [&](const std::string& name, std::size_t offset, char value) {
-    std::string changed = bytes;
-    changed[heap + offset] = value;
-    std::ofstream(dir / name, std::ios::binary) << changed;
-    return dir / name;
-  };
-  auto clear_size = [&](const std::string& name, std::size_t offset) {
-    std::string changed = bytes;
-    std::fill_n(changed.begin() + static_cast<std::ptrdiff_t>(heap + offset), 8, '\0');
-    std::ofstream(dir / name, std::ios::binary) << changed;
-    return dir / name;
-  };
-  expect_rejected(clear_size("empty_free_space.hdf5", 48), "attribute task: a global heap object's size 0 is corrupt");
-  expect_rejected(corrupt("longer_object.hdf5", 24, 5), "the string's length 4 is not its global heap object's size 5");
-  expect_rejected(corrupt("other_index.hdf5", 16, 2), "the global heap has no object 1");
-  expect_rejected(corrupt("bad_signature.hdf5", 0, 'X'), "no global heap collection");
-  expect_rejected(corrupt("huge_collection.hdf5", 15, 1), "does not fit the file");
+  expect_rejected(episode.changed("empty_free_space.hdf5", heap + 48, 0, 8),
+                  "attribute task: a global heap object's size 0 is corrupt");
+  expect_rejected(episode.changed("longer_object.hdf5", heap + 24, 5),
+                  "the string's length 4 is not its global heap object's size 5");
+  expect_rejected(episode.changed("other_index.hdf5", heap + 16, 2), "the global heap has no object 1");
+  expect_rejected(episode.changed("bad_signature.hdf5", heap, 'X'), "no global heap collection");
+  expect_rejected(episode.changed("huge_collection.hdf5", heap + 15, 1), "does not fit the file");
   // The untouched file still reads.
-  EXPECT_EQ(EpisodeReader((dir / "whole.hdf5").string()).task(), "pick");
+  EXPECT_EQ(EpisodeReader((episode.dir / "whole.hdf5").string()).task(), "pick");
+}
+
+// The root group's object header, walked before HDF5 decodes it: HDF5 1.10.8 overflowed the
+// heap copying an enum larger than its base type (H5Aget_type on sim), and trusts that names
+// end inside their message. The sim attribute is an enum bool (1 byte over int8).
+TEST(EpisodeFile, RefusesAMalformedObjectHeaderBeforeHdf5DecodesIt) {
+  const EpisodeBytes episode(temp_dir("object_header"));
+  const std::string& bytes = episode.bytes;
+  // A version 1 attribute message: 8-byte message header (type 0x000c), then version 1,
+  // reserved, name size 4, datatype size, dataspace size, "sim\0" padded to 8, the datatype.
+  const std::size_t name = bytes.find(std::string("sim\0\0\0\0\0", 8));
+  ASSERT_NE(name, std::string::npos);
+  const std::size_t message = name - 16, datatype = name + 8;
+  ASSERT_EQ(bytes[message], 0x0c);
+  ASSERT_EQ(bytes[message + 8], 1);
+  ASSERT_EQ(bytes[name - 6], 4);
+  ASSERT_EQ(bytes[datatype], 0x18);  // enum, datatype version 1
+  ASSERT_EQ(bytes[datatype + 4], 1);
+  expect_rejected(episode.changed("wide_enum.hdf5", datatype + 4, 5),
+                  "the root group: an enum of 5 bytes over a base type of 1 bytes: malformed");
+  expect_rejected(episode.changed("unterminated_name.hdf5", name - 6, 3),
+                  "an attribute's name is not a NUL-terminated string");
+  expect_rejected(episode.changed("unknown_class.hdf5", datatype, 0x1d), "datatype class 13 is not HDF5's");
+  EXPECT_TRUE(EpisodeReader((episode.dir / "whole.hdf5").string()).sim());
 }
 
 TEST(EpisodeFile, WriterRejectsWrongSizes) {

@@ -13,6 +13,7 @@
 
 #include "omni/durable_file.h"
 #include "record/hdf5_global_heap.h"
+#include "record/hdf5_object_header.h"
 
 namespace omni::robot {
 
@@ -317,6 +318,7 @@ RowDataset open_rows(hid_t where, const std::string& name, int rank, const std::
     H5Eclear2(H5E_DEFAULT);
     fail(path, "not an ACT episode: " + shown + " is not a dataset");
   }
+  check_object_header(where, path, info.addr, shown);
   RowDataset rows;
   rows.dataset = checked_handle(H5Dopen2(where, name.c_str(), H5P_DEFAULT), H5Dclose, path, "cannot open " + shown);
   rows.file_space = checked_handle(H5Dget_space(rows.dataset.get()), H5Sclose, path, "cannot open " + shown);
@@ -461,6 +463,12 @@ EpisodeReader::EpisodeReader(const std::string& path) : impl_(std::make_unique<I
   r.file = checked_handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path,
                           "cannot open the HDF5 file");
   const hid_t file = r.file.get();
+  H5O_info_t root{};
+  if (H5Oget_info_by_name(file, "/", &root, H5P_DEFAULT) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    fail(path, "cannot open the root group");
+  }
+  check_object_header(file, path, root.addr, "the root group");
   if (!link_exists(file, "observations") || !link_exists(file, "observations/images")) {
     fail(path, "not an ACT episode: no /observations/images group");
   }

@@ -17,7 +17,10 @@
 //
 // Files are untrusted input: the reader validates groups, ranks, dtypes and lengths up front
 // and throws omni::Error naming the file and the problem for anything else (not HDF5, a
-// truncated file, a different layout, a failed read).
+// truncated file, a different layout, a failed read). Where Debian's HDF5 1.10.8 trusts the
+// file (fuzzing found a hang and heap overflows), the structures are walked before HDF5
+// decodes them: the root group's and each dataset's object header (hdf5_object_header.h),
+// the task string's global heap (hdf5_global_heap.h).
 #pragma once
 
 #include <opencv2/core.hpp>

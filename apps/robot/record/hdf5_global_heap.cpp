@@ -1,8 +1,9 @@
 #include "record/hdf5_global_heap.h"
 
+#include "record/hdf5_file_bytes.h"
+
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <vector>
 
 #include "omni/error.h"
@@ -38,12 +39,6 @@ void register_keep_stored_bytes() {
   if (!registered) throw Error("HDF5: cannot register the raw variable-length conversion");
 }
 
-std::uint64_t little_endian(const unsigned char* p, std::size_t bytes) {
-  std::uint64_t value = 0;
-  for (std::size_t i = bytes; i-- > 0;) value = (value << 8) | p[i];
-  return value;
-}
-
 constexpr std::uint64_t align8(std::uint64_t n) { return (n + 7) & ~std::uint64_t{7}; }
 
 }  // namespace
@@ -56,16 +51,8 @@ void check_variable_length_string(hid_t file, hid_t attribute, const std::string
   static const bool registered = (register_keep_stored_bytes(), true);
   (void)registered;
 
-  const hid_t properties = H5Fget_create_plist(file);
-  std::size_t address_bytes = 0, length_bytes = 0;
-  hsize_t user_block = 0;
-  const bool sized = properties >= 0 && H5Pget_sizes(properties, &address_bytes, &length_bytes) >= 0 &&
-                     H5Pget_userblock(properties, &user_block) >= 0;
-  if (properties >= 0) H5Pclose(properties);
-  if (!sized) fail("cannot read the file's address and length sizes");
-  if (address_bytes == 0 || address_bytes > 8 || length_bytes == 0 || length_bytes > 8) {
-    fail("unsupported address/length sizes " + std::to_string(address_bytes) + "/" + std::to_string(length_bytes));
-  }
+  Hdf5FileBytes bytes(file, path);
+  const std::size_t address_bytes = bytes.address_bytes(), length_bytes = bytes.length_bytes();
 
   // The stored reference: sequence length (4 bytes), collection address, object index (4).
   const std::size_t reference_bytes = 4 + address_bytes + 4;
@@ -79,27 +66,18 @@ void check_variable_length_string(hid_t file, hid_t attribute, const std::string
   const std::uint64_t index = little_endian(reference.data() + 4 + address_bytes, 4);
   if (address == 0) return;  // a null string: HDF5 reads no heap
 
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) fail("cannot reopen the file to check its global heap");
-  const std::uint64_t file_bytes = static_cast<std::uint64_t>(in.tellg());
-  const std::uint64_t start = user_block + address;
   const std::uint64_t header_bytes = align8(8 + length_bytes);  // "GCOL", version, 3 reserved, size
-  if (start < address || start > file_bytes || file_bytes - start < header_bytes) {
+  std::vector<unsigned char> heap;
+  if (!bytes.read(address, header_bytes, heap)) {
     fail("the global heap collection at " + std::to_string(address) + " lies outside the file");
   }
-  std::vector<unsigned char> heap(header_bytes);
-  in.seekg(static_cast<std::streamoff>(start));
-  in.read(reinterpret_cast<char*>(heap.data()), static_cast<std::streamsize>(header_bytes));
-  if (!in || std::memcmp(heap.data(), "GCOL", 4) != 0 || heap[4] != 1) {
+  if (std::memcmp(heap.data(), "GCOL", 4) != 0 || heap[4] != 1) {
     fail("no global heap collection (version 1) at " + std::to_string(address));
   }
   const std::uint64_t size = little_endian(heap.data() + 8, length_bytes);
-  if (size < header_bytes || size > file_bytes - start) {
+  if (size < header_bytes || !bytes.read(address, size, heap)) {
     fail("the global heap collection's size " + std::to_string(size) + " does not fit the file");
   }
-  heap.resize(size);
-  in.read(reinterpret_cast<char*>(heap.data() + header_bytes), static_cast<std::streamsize>(size - header_bytes));
-  if (!in) fail("cannot read the global heap collection");
 
   // Every object: index (2 bytes), reference count (2), reserved (4), size, data padded to 8
   // bytes; index 0 is the free space, whose size includes its header. A tail too short for a

@@ -1,7 +1,10 @@
 // Kernel benchmarks (Google Benchmark), each reporting GFLOP/s and the fraction of the
 // measured FMA peak of its ISA and thread count:
 //   FmaPeak/<isa>/threads:T                 the register-resident FMA loop (the peak itself)
-//   Sgemm/<micro-kernel>/<shape>/threads:T  packed SGEMM, B prepacked, A packed per call
+//   Sgemm/<micro-kernel>/<shape>/threads:T  packed SGEMM, B prepacked, A packed per call; the
+//                                           bf16_gemm_* kernels too (operands rounded to
+//                                           bfloat16 when packed: vdpbf16ps does two
+//                                           multiply-adds per lane, so up to 2x the FMA peak)
 //   Sgemm/eigen_<isa>/<shape>/threads:T     Eigen's matrix product at the same shapes, the peer
 //                                           (eigen_sgemm_peer.cpp)
 //   Conv/<resnet18 layer>/<ref|isa>/threads:T
@@ -135,7 +138,7 @@ void register_all() {
           ->UseRealTime();
     }
     for (const auto* uk : kernels::gemm::all_sgemm_microkernels()) {
-      if (!kernels::isa_available(uk->isa)) continue;
+      if (!kernels::gemm::runs_here(*uk)) continue;
       for (const GemmShape& s : kGemmShapes) {
         benchmark::RegisterBenchmark(("Sgemm/" + std::string(uk->name) + "/" + s.name + t).c_str(), sgemm_bench, uk, s,
                                      threads)

@@ -32,10 +32,12 @@ CpuFeatures detect() {
   const bool os_ymm = (xcr0 & 0x6) == 0x6;            // SSE + AVX state
   const bool os_zmm = (xcr0 & 0xe6) == 0xe6;          // + opmask, ZMM_Hi256, Hi16_ZMM
   if (!__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return f;
+  const unsigned leaf7_subleaves = eax;
   const bool avx2 = ebx & bit_AVX2;
   f.avx2_fma = avx2 && fma && os_ymm;
   const bool avx512 = (ebx & bit_AVX512F) && (ebx & bit_AVX512BW) && (ebx & bit_AVX512DQ) && (ebx & bit_AVX512VL);
   f.avx512 = f.avx2_fma && avx512 && os_zmm;
+  if (f.avx512 && leaf7_subleaves >= 1 && __get_cpuid_count(7, 1, &eax, &ebx, &ecx, &edx)) f.avx512_bf16 = eax & (1u << 5);
   return f;
 }
 #else

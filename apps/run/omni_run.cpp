@@ -38,6 +38,9 @@ options:
   --reference            use the reference kernels only (the oracle; slow)
   --isa NAME             the best instruction set the kernels may use: avx512, avx2, neon or
                          reference (default: the CPU's best; OMNI_ISA caps it too)
+  --precision fp32|bf16  the arithmetic of Gemm and MatMul (default fp32); bf16 rounds their
+                         operands to bfloat16 and sums in float32 (AVX512-BF16's vdpbf16ps
+                         where the CPU has it); every other op stays float32
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)
@@ -116,6 +119,11 @@ Options parse_args(int argc, char** argv) {
       const std::optional<omni::kernels::Isa> isa = omni::kernels::parse_isa(v);
       if (!isa) usage_error("--isa takes avx512, avx2, neon or reference, got '" + v + "'");
       o.session.max_isa = *isa;
+    } else if (a == "--precision") {
+      const std::string v = next();
+      const std::optional<omni::kernels::Precision> precision = omni::kernels::parse_precision(v);
+      if (!precision) usage_error("--precision takes fp32 or bf16, got '" + v + "'");
+      o.session.precision = *precision;
     } else if (a == "--task") {
       o.task = next();
     } else if (a == "--dabn") {
@@ -259,8 +267,8 @@ int run(const Options& o) {
   const bool dabn_adapt = session.dabn_mode() == omni::DabnMode::kAdapt;
   nlohmann::json outputs = nlohmann::json::array();
   if (!o.json) {
-    std::printf("model: %s  (%zu steps, %d thread%s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
-                o.session.threads == 1 ? "" : "s");
+    std::printf("model: %s  (%zu steps, %d thread%s, %s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
+                o.session.threads == 1 ? "" : "s", std::string(omni::kernels::precision_name(o.session.precision)).c_str());
     if (!o.task.empty() || o.dabn) {
       std::printf("task: %s  dabn: %s\n", o.task.empty() ? "(from the inputs)" : o.task.c_str(), dabn_adapt ? "adapt" : "freeze");
     }
@@ -295,6 +303,7 @@ int run(const Options& o) {
         {"model", o.model},
         {"steps", session.steps().size()},
         {"threads", o.session.threads},
+        {"precision", omni::kernels::precision_name(o.session.precision)},
         {"runs", o.runs},
         {"latency_ms", {{"median", quantile(0.5)}, {"min", times.front()}, {"p99", quantile(0.99)}, {"warmup", warmup_ms}}},
         {"arena_bytes", session.arena_bytes()},

@@ -5,7 +5,9 @@
 //   C [N] or [1, N]     per-column shift (beta * C in scratch when beta != 1)
 //   C [M, 1], scalar    per-row shift beta * C[m] (in scratch)
 //   alpha != 1          per-row scale (a vector of alpha, made at load)
-// Supports float32 on an ISA with an SGEMM micro-kernel; otherwise the reference runs.
+// Supports float32 on an ISA with an SGEMM micro-kernel; otherwise the reference runs. At
+// Precision::kBf16 the bf16 micro-kernels multiply (operands rounded as they are packed).
+// Both forms are one template over the packed operands.
 #include <algorithm>
 
 #include "omni/kernels/cpu_features.h"
@@ -32,15 +34,19 @@ struct GemmState : KernelState {
   size_t pack_floats = 0;    // scratch floats for what is packed per run
 };
 
-template <Isa kIsa> bool supports_gemm(const PrepareContext& ctx) {
-  if (ctx.isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
+using gemm::PackedOperands;
+
+// The float32 kernel is the fallback at every precision; the bf16 one serves Precision::kBf16.
+template <Isa kIsa, PackedOperands kOperands> bool supports_gemm(const PrepareContext& ctx) {
+  if (ctx.isa() != kIsa || !gemm::gemm_microkernel(kIsa, kOperands, 1)) return false;
+  if (kOperands != PackedOperands::kF32 && gemm::packed_operands(ctx.precision()) != kOperands) return false;
   for (size_t i = 0; i < ctx.num_inputs(); ++i) {
     if (ctx.has_input(i) && ctx.input(i).dtype != DType::kFloat32) return false;
   }
   return ctx.input(0).shape.size() == 2 && ctx.input(1).shape.size() == 2;
 }
 
-template <Isa kIsa> std::unique_ptr<KernelState> prepare_gemm(const PrepareContext& ctx) {
+template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepare_gemm(const PrepareContext& ctx) {
   auto s = std::make_unique<GemmState>();
   const graph::Node& node = ctx.node();
   const graph::Shape& a = ctx.input(0).shape;
@@ -52,7 +58,7 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_gemm(const PrepareConte
   const int64_t m = trans_a ? a[1] : a[0];
   const int64_t k = trans_a ? a[0] : a[1];
   const int64_t n = trans_b ? b[0] : b[1];
-  s->plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, m), m, n, k);
+  s->plan = SgemmPlan(gemm::gemm_microkernel(kIsa, kOperands, m), m, n, k);
   s->a = trans_a ? MatrixView{nullptr, 1, a[1]} : MatrixView{nullptr, a[1], 1};
   s->b = trans_b ? MatrixView{nullptr, 1, b[1]} : MatrixView{nullptr, b[1], 1};
   if (alpha != 1.0f) s->alpha_rows.assign(static_cast<size_t>(m), alpha);
@@ -123,22 +129,25 @@ void run_gemm(const RunContext& ctx) {
               ctx.outputs[0].as<float>(), n, ep, scratch, ctx.threads);
 }
 
-constexpr int kPackedPriority = 10;
+// bf16 above float32: its kernels support a node only at Precision::kBf16.
+constexpr int kPackedPriority = 10, kBf16Priority = 11;
 
-#define OMNI_GEMM_KERNEL(suffix, isa)                                             \
-  OMNI_REGISTER_KERNEL(gemm_packed_##suffix, {.op = "Gemm",                       \
-                                              .name = "gemm_f32_packed_" #suffix, \
-                                              .priority = kPackedPriority,        \
-                                              .prepare = prepare_gemm<isa>,       \
-                                              .run = run_gemm,                    \
-                                              .supports = supports_gemm<isa>})
+#define OMNI_GEMM_KERNEL(dtype, operands, rank, suffix, isa)                            \
+  OMNI_REGISTER_KERNEL(gemm_##dtype##_packed_##suffix, {.op = "Gemm",                        \
+                                                        .name = "gemm_" #dtype "_packed_" #suffix, \
+                                                        .priority = rank,                    \
+                                                        .prepare = prepare_gemm<isa, operands>, \
+                                                        .run = run_gemm,                     \
+                                                        .supports = supports_gemm<isa, operands>})
 
 #if defined(__x86_64__)
-OMNI_GEMM_KERNEL(avx2, Isa::kAvx2);
-OMNI_GEMM_KERNEL(avx512, Isa::kAvx512);
+OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx2, Isa::kAvx2);
+OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx512, Isa::kAvx512);
+OMNI_GEMM_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx2, Isa::kAvx2);
+OMNI_GEMM_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx512, Isa::kAvx512);
 #endif
 #if defined(__aarch64__)
-OMNI_GEMM_KERNEL(neon, Isa::kNeon);
+OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, neon, Isa::kNeon);
 #endif
 
 }  // namespace

@@ -26,12 +26,16 @@ struct MatMulState : KernelState {
   bool b_constant = false;
 };
 
-template <Isa kIsa> bool supports_matmul(const PrepareContext& ctx) {
-  if (ctx.isa() != kIsa || !gemm::sgemm_microkernel(kIsa)) return false;
+using gemm::PackedOperands;
+
+// The float32 kernel is the fallback at every precision; the bf16 one serves Precision::kBf16.
+template <Isa kIsa, PackedOperands kOperands> bool supports_matmul(const PrepareContext& ctx) {
+  if (ctx.isa() != kIsa || !gemm::gemm_microkernel(kIsa, kOperands, 1)) return false;
+  if (kOperands != PackedOperands::kF32 && gemm::packed_operands(ctx.precision()) != kOperands) return false;
   return ctx.input(0).dtype == DType::kFloat32 && ctx.input(1).dtype == DType::kFloat32;
 }
 
-template <Isa kIsa> std::unique_ptr<KernelState> prepare_matmul(const PrepareContext& ctx) {
+template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepare_matmul(const PrepareContext& ctx) {
   auto s = std::make_unique<MatMulState>();
   const graph::Shape& a = ctx.input(0).shape;
   const graph::Shape& b = ctx.input(1).shape;
@@ -55,7 +59,7 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_matmul(const PrepareCon
       s->b_index.push_back(in[1]);
     });
   }
-  s->plan = SgemmPlan(gemm::sgemm_microkernel(kIsa, gemm_m), gemm_m, s->n, s->k);
+  s->plan = SgemmPlan(gemm::gemm_microkernel(kIsa, kOperands, gemm_m), gemm_m, s->n, s->k);
 
   const size_t b_floats = s->plan.packed_b_floats();
   s->b_constant = ctx.input(1).is_constant();
@@ -113,22 +117,25 @@ void run_matmul(const RunContext& ctx) {
   }
 }
 
-constexpr int kPackedPriority = 10;
+// bf16 above float32: its kernels support a node only at Precision::kBf16.
+constexpr int kPackedPriority = 10, kBf16Priority = 11;
 
-#define OMNI_MATMUL_KERNEL(suffix, isa)                                               \
-  OMNI_REGISTER_KERNEL(matmul_packed_##suffix, {.op = "MatMul",                       \
-                                                .name = "matmul_f32_packed_" #suffix, \
-                                                .priority = kPackedPriority,          \
-                                                .prepare = prepare_matmul<isa>,       \
-                                                .run = run_matmul,                    \
-                                                .supports = supports_matmul<isa>})
+#define OMNI_MATMUL_KERNEL(dtype, operands, rank, suffix, isa)                                 \
+  OMNI_REGISTER_KERNEL(matmul_##dtype##_packed_##suffix, {.op = "MatMul",                          \
+                                                          .name = "matmul_" #dtype "_packed_" #suffix, \
+                                                          .priority = rank,                        \
+                                                          .prepare = prepare_matmul<isa, operands>, \
+                                                          .run = run_matmul,                       \
+                                                          .supports = supports_matmul<isa, operands>})
 
 #if defined(__x86_64__)
-OMNI_MATMUL_KERNEL(avx2, Isa::kAvx2);
-OMNI_MATMUL_KERNEL(avx512, Isa::kAvx512);
+OMNI_MATMUL_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx2, Isa::kAvx2);
+OMNI_MATMUL_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx512, Isa::kAvx512);
+OMNI_MATMUL_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx2, Isa::kAvx2);
+OMNI_MATMUL_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx512, Isa::kAvx512);
 #endif
 #if defined(__aarch64__)
-OMNI_MATMUL_KERNEL(neon, Isa::kNeon);
+OMNI_MATMUL_KERNEL(f32, PackedOperands::kF32, kPackedPriority, neon, Isa::kNeon);
 #endif
 
 }  // namespace

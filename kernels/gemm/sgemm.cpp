@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 
+#include "omni/kernels/half.h"
 #include "sgemm_microkernels.h"
 
 namespace omni::kernels::gemm {
@@ -16,6 +17,9 @@ constexpr const SgemmMicroKernelInfo* kMicroKernels[] = {
     &sgemm_6x16_avx2,
     &sgemm_8x32_avx512,
     &sgemm_12x32_avx512,
+    &bf16_gemm_12x32_avx512bf16,
+    &bf16_gemm_12x32_avx512,
+    &bf16_gemm_4x16_avx2,
 #endif
 #if defined(__aarch64__)
     &sgemm_8x8_neon,
@@ -44,11 +48,15 @@ const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa) {
   }
 }
 
-const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
+bool runs_here(const SgemmMicroKernelInfo& kernel) {
+  return isa_available(kernel.isa) && (!kernel.needs_avx512_bf16 || cpu_features().avx512_bf16);
+}
+
+const SgemmMicroKernelInfo* gemm_microkernel(Isa isa, PackedOperands operands, int64_t m) {
   const SgemmMicroKernelInfo* best = nullptr;
   double best_cost = 0.0;
   for (const SgemmMicroKernelInfo* uk : all_sgemm_microkernels()) {
-    if (uk->isa != isa) continue;
+    if (uk->isa != isa || uk->operands != operands || !runs_here(*uk)) continue;
     const double cost = static_cast<double>(ceil_div(std::max<int64_t>(m, 1), uk->mr) * uk->mr) * uk->row_cost;
     if (!best || cost < best_cost) best = uk, best_cost = cost;
   }
@@ -87,13 +95,34 @@ SgemmPlan::SgemmPlan(const SgemmMicroKernelInfo* kernel, int64_t m, int64_t n, i
 }
 
 size_t SgemmPlan::packed_a_floats() const {
-  return round_to_cache_line(static_cast<size_t>(a_panels() * kernel_->mr * k_));
+  return round_to_cache_line(static_cast<size_t>(a_panels() * kernel_->mr * k_steps()));
 }
 size_t SgemmPlan::packed_b_floats() const {
-  return round_to_cache_line(static_cast<size_t>(b_panels() * kernel_->nr * k_));
+  return round_to_cache_line(static_cast<size_t>(b_panels() * kernel_->nr * k_steps()));
 }
 
 namespace {
+
+// Packs k steps [first_step, first_step + steps) of `count` lines (rows of A, columns of B)
+// as bf16 pair words, `width` words per step: element kk of line l is
+// base[l * line_stride + kk * k_stride], rounded to nearest even; k = K (an odd K's last pair)
+// and lines from `count` to `width` are zero.
+void pack_bf16_pairs(const float* base, int64_t line_stride, int64_t k_stride, int64_t k, int64_t first_step,
+                     int64_t steps, int64_t count, int64_t width, float* out) {
+  auto bits = [](float x) { return static_cast<uint32_t>(BFloat16::from_float(x).bits); };
+  auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };
+  for (int64_t step = 0; step < steps; ++step, out += width) {
+    const int64_t k0 = 2 * (first_step + step);
+    const float* even = base + k0 * k_stride;
+    if (k0 + 1 < k) {
+      const float* odd = even + k_stride;
+      for (int64_t l = 0; l < count; ++l) put(out + l, bits(even[l * line_stride]) | bits(odd[l * line_stride]) << 16);
+    } else {
+      for (int64_t l = 0; l < count; ++l) put(out + l, bits(even[l * line_stride]));
+    }
+    std::fill(out + count, out + width, 0.0f);
+  }
+}
 
 // A whole panel of a row-major A (MR rows, kc columns from src, rows row_stride apart): k by
 // k, the MR values of one k written together, so the stores stream instead of striding.
@@ -113,6 +142,10 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
   for (int64_t kb = 0; kb < k_blocks(); ++kb) {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_a + a_block_offset(p, kb);
+    if (kernel_->operands == PackedOperands::kBf16Pairs) {
+      pack_bf16_pairs(a.data + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
+      continue;
+    }
     if (rows == mr && a.col_stride == 1) {
       const float* src = a.data + row0 * a.row_stride + k0;
       switch (mr) {
@@ -150,6 +183,10 @@ void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
   for (int64_t kb = 0; kb < k_blocks(); ++kb) {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_b + b_block_offset(q, kb);
+    if (kernel_->operands == PackedOperands::kBf16Pairs) {
+      pack_bf16_pairs(b.data + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      continue;
+    }
     if (b.col_stride == 1) {  // rows of B are contiguous: copy the panel's part of each
       const float* src = b.data + k0 * b.row_stride + col0;
       if (cols == nr && nr == 8) {

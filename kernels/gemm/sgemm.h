@@ -1,4 +1,6 @@
-// Packed, cache-blocked single-precision GEMM: C[M, N] = epilogue(A[M, K] * B[K, N]).
+// Packed, cache-blocked GEMM with float32 results: C[M, N] = epilogue(A[M, K] * B[K, N]), the
+// operands multiplied as float32 or, by the bf16 micro-kernels, rounded to bfloat16 when packed
+// (products exact, sums in float32).
 //
 // The portable half of the GEMM (this file and sgemm.cpp): packing, blocking, edge tiles and
 // the task split. The other half is one micro-kernel per ISA (kernels/x86/, kernels/arm/),
@@ -8,10 +10,13 @@
 // arithmetic and only mask what they read and write of C): K is cut into blocks of KC (the
 // last one shorter); panel p of A holds rows [p * MR, p * MR + MR), panel q of B columns
 // [q * NR, q * NR + NR), and
-//   A: a[k block][panel][k in block][r]  (MR floats per k)
-//   B: b[k block][panel][k in block][c]  (NR floats per k)
+//   A: a[k block][panel][k in block][r]  (MR words per k step)
+//   B: b[k block][panel][k in block][c]  (NR words per k step)
 // so one micro-kernel call reads one contiguous run of each, and the panels of one K block,
 // which a macro tile walks through, are contiguous too (streams the hardware prefetches).
+// A word is 32 bits: one float32 per k, or for bf16 kernels the bfloat16 pair (k, k + 1) of a
+// k step (k even in the low half, a K of odd length padded with a zero), the operand pairs
+// vdpbf16ps multiplies. Offsets, kc and the packed sizes count words and k steps.
 //
 // Work split: C is cut into macro tiles (multiples of MR x NR) chosen from the micro-kernel
 // and the GEMM's shape (smaller for small GEMMs, so there are tasks to share), never from the
@@ -28,6 +33,7 @@
 #include <utility>
 
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/precision.h"
 
 namespace omni::kernels::gemm {
 
@@ -59,9 +65,19 @@ constexpr size_t kFloatsPerLine = 16;  // of a 64-byte cache line
 using SgemmMicroKernel = void (*)(size_t kc, const float* a, const float* b, float* c, size_t ldc, size_t rows,
                                   size_t cols, const SgemmTileArgs& args);
 
+// What a packed word holds (see above).
+enum class PackedOperands { kF32, kBf16Pairs };
+
+// The operands of a session precision's GEMMs.
+constexpr PackedOperands packed_operands(Precision precision) {
+  return precision == Precision::kBf16 ? PackedOperands::kBf16Pairs : PackedOperands::kF32;
+}
+
 struct SgemmMicroKernelInfo {
-  std::string_view name;  // XNNPACK style: sgemm_<MR>x<NR>_<isa>
+  std::string_view name;  // XNNPACK style: <dtype>_gemm_<MR>x<NR>_<isa> (sgemm_ for float32)
   Isa isa = Isa::kReference;
+  PackedOperands operands = PackedOperands::kF32;
+  bool needs_avx512_bf16 = false;  // beyond `isa`: vdpbf16ps (CpuFeatures::avx512_bf16)
   int mr = 0, nr = 0;  // register tile
   int kc = 0;          // K block: a kc x NR panel of B stays in L1
   int mc = 0, nc = 0;  // largest macro tile (one task): multiples of mr and nr
@@ -69,12 +85,21 @@ struct SgemmMicroKernelInfo {
   // Time per (padded) row of C relative to the ISA's fastest kernel, measured: picks between
   // the kernels of one ISA by how much of their tile M fills.
   float row_cost = 1.0f;
+  int k_per_word() const { return operands == PackedOperands::kBf16Pairs ? 2 : 1; }
 };
 
-// The micro-kernel for `isa` (for a GEMM of M rows: the one with the least padded work), or
-// nullptr where this build has none.
+// Whether this CPU runs the micro-kernel (its ISA and any feature beyond it).
+bool runs_here(const SgemmMicroKernelInfo& kernel);
+
+// The float32 micro-kernel for `isa`, or nullptr where this build has none.
 const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa);
-const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m);
+// Of the micro-kernels for `isa` with these operands that run here, the one with the least
+// padded work for a GEMM of M rows (for bf16: vdpbf16ps where the CPU has it, else one that
+// widens the pairs to float32 for the same products), or nullptr.
+const SgemmMicroKernelInfo* gemm_microkernel(Isa isa, PackedOperands operands, int64_t m);
+inline const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
+  return gemm_microkernel(isa, PackedOperands::kF32, m);
+}
 
 // Element (r, c) of a source matrix is data[r * row_stride + c * col_stride] (transposes are
 // strides).
@@ -110,9 +135,11 @@ class SgemmPlan {
   int64_t k() const { return k_; }
   int64_t a_panels() const { return ceil_div(m_, kernel_->mr); }
   int64_t b_panels() const { return ceil_div(n_, kernel_->nr); }
-  // K blocks (at least one, so K == 0 still runs the epilogue) and their lengths.
-  int64_t k_blocks() const { return k_ == 0 ? 1 : ceil_div(k_, kernel_->kc); }
-  int64_t block_k(int64_t kb) const { return std::min<int64_t>(kernel_->kc, k_ - kb * kernel_->kc); }
+  // K steps (K, or K / 2 rounded up for bf16 pairs), K blocks of kc steps (at least one, so
+  // K == 0 still runs the epilogue) and their lengths in steps.
+  int64_t k_steps() const { return ceil_div(k_, kernel_->k_per_word()); }
+  int64_t k_blocks() const { return k_ == 0 ? 1 : ceil_div(k_steps(), kernel_->kc); }
+  int64_t block_k(int64_t kb) const { return std::min<int64_t>(kernel_->kc, k_steps() - kb * kernel_->kc); }
   // Where K block kb of panel p (of A) or q (of B) starts in a packed buffer.
   int64_t a_block_offset(int64_t p, int64_t kb) const {
     return kb * kernel_->kc * a_panels() * kernel_->mr + p * block_k(kb) * kernel_->mr;
@@ -120,7 +147,7 @@ class SgemmPlan {
   int64_t b_block_offset(int64_t q, int64_t kb) const {
     return kb * kernel_->kc * b_panels() * kernel_->nr + q * block_k(kb) * kernel_->nr;
   }
-  // Floats of a packed A or B (64-byte multiples, so buffers placed back to back stay aligned).
+  // Words of a packed A or B (64-byte multiples, so buffers placed back to back stay aligned).
   size_t packed_a_floats() const;
   size_t packed_b_floats() const;
   // Macro tiles: the parallel tasks of compute.

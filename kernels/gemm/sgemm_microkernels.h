@@ -12,12 +12,15 @@ namespace omni::kernels::gemm {
 extern const SgemmMicroKernelInfo sgemm_6x16_avx2;
 extern const SgemmMicroKernelInfo sgemm_8x32_avx512;
 extern const SgemmMicroKernelInfo sgemm_12x32_avx512;
+extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512bf16;
+extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512;
+extern const SgemmMicroKernelInfo bf16_gemm_4x16_avx2;
 #endif
 #if defined(__aarch64__)
 extern const SgemmMicroKernelInfo sgemm_8x8_neon;
 #endif
 
-// Every micro-kernel of this build, whether or not the CPU runs it (check isa_available).
+// Every micro-kernel of this build, whether or not the CPU runs it (check runs_here).
 std::span<const SgemmMicroKernelInfo* const> all_sgemm_microkernels();
 
 }  // namespace omni::kernels::gemm

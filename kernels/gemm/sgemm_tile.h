@@ -3,7 +3,10 @@
 // storeu, load_partial, store_partial, broadcast, fma, add, mul, max, and kLaneFma /
 // fma_lane where the ISA multiplies by a lane directly (NEON).
 // The tile is MR rows x NV vectors; every loop is unrolled at compile time so the
-// accumulators live in registers. Include only from kernels/x86/ and kernels/arm/.
+// accumulators live in registers. What one k step multiplies is the operand policy O: V itself
+// for float32 (O::load, O::broadcast, O::fma on floats), or one of simd/vec.h's bf16 pair
+// policies (a word holds the pair of a k step; O::fma adds both products to the float sums).
+// Include only from kernels/x86/ and kernels/arm/.
 #pragma once
 
 #include <algorithm>
@@ -30,7 +33,7 @@ __attribute__((always_inline)) inline void static_for(F&& f) {
 // ld_in, ld_out; C_in is read if args.accumulate), fetching args.prefetch_lines lines into
 // L2 on the way, one per k. Every loop is unrolled at compile time and the accumulators stay in
 // registers from the first load to the last store.
-template <class V, int MR, int NV>
+template <class V, int MR, int NV, class O>
 __attribute__((always_inline)) inline void accumulate_tile(size_t kc, const float* __restrict a,
                                                            const float* __restrict b, const float* c_in, size_t ld_in,
                                                            float* c_out, size_t ld_out, const SgemmTileArgs& args) {
@@ -45,9 +48,9 @@ __attribute__((always_inline)) inline void accumulate_tile(size_t kc, const floa
   }
   for (size_t p = 0; p < kc; ++p) {
     if (p < args.prefetch_lines) __builtin_prefetch(args.prefetch + p * kFloatsPerLine, 0, 2);
-    Vec bv[NV];
-    static_for<NV>([&](auto v) OMNI_TILE_INLINE { bv[v] = V::load(b + v * L); });
-    if constexpr (V::kLaneFma && MR % L == 0) {
+    typename O::Operand bv[NV];
+    static_for<NV>([&](auto v) OMNI_TILE_INLINE { bv[v] = O::load(b + v * L); });
+    if constexpr (std::is_same_v<O, V> && V::kLaneFma && MR % L == 0) {
       static_for<MR / L>([&](auto q) OMNI_TILE_INLINE {
         const Vec aq = V::load(a + q * L);
         static_for<L>([&](auto l) OMNI_TILE_INLINE {
@@ -56,8 +59,8 @@ __attribute__((always_inline)) inline void accumulate_tile(size_t kc, const floa
       });
     } else {
       static_for<MR>([&](auto r) OMNI_TILE_INLINE {
-        const Vec ar = V::broadcast(a + r);
-        static_for<NV>([&](auto v) OMNI_TILE_INLINE { acc[r][v] = V::fma(ar, bv[v], acc[r][v]); });
+        const typename O::Operand ar = O::broadcast(a + r);
+        static_for<NV>([&](auto v) OMNI_TILE_INLINE { acc[r][v] = O::fma(ar, bv[v], acc[r][v]); });
       });
     }
     a += MR;
@@ -118,18 +121,18 @@ inline void finish_tile(const float* tile, float* c, size_t ldc, size_t rows, si
 // of the tile. Packed panels are zero-padded, so the arithmetic is always the whole tile's,
 // identical for every element; a partial tile goes through a dense copy, and so does the last
 // K block of every tile, whose epilogue then reads only the valid part of its operands.
-template <class V, int MR, int NV>
+template <class V, int MR, int NV, class O = V>
 __attribute__((always_inline)) inline void sgemm_tile(size_t kc, const float* a, const float* b, float* c, size_t ldc,
                                                       size_t rows, size_t cols, const SgemmTileArgs& args) {
   constexpr int NR = NV * V::kLanes;
   const bool full = rows == MR && cols == NR;
-  if (full && !args.finish) return accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, c, ldc, args);
+  if (full && !args.finish) return accumulate_tile<V, MR, NV, O>(kc, a, b, c, ldc, c, ldc, args);
   alignas(64) float tile[MR * NR];
   if (full) {
-    accumulate_tile<V, MR, NV>(kc, a, b, c, ldc, tile, NR, args);
+    accumulate_tile<V, MR, NV, O>(kc, a, b, c, ldc, tile, NR, args);
   } else {
     if (args.accumulate) copy_tile<V, MR, NV, false>(tile, c, ldc, rows, cols);
-    accumulate_tile<V, MR, NV>(kc, a, b, tile, NR, tile, NR, args);
+    accumulate_tile<V, MR, NV, O>(kc, a, b, tile, NR, tile, NR, args);
   }
   if (args.finish) {
     finish_tile<V, MR, NV>(tile, c, ldc, rows, cols, args);

@@ -14,7 +14,14 @@
 // greater(a, b), select(m, a, b) = m ? a : b, pow2i(n) = 2^n for integral n in [-127, 127],
 // and the horizontal reduce_add / reduce_max, each one fixed sequence of instructions (so the
 // same inputs give the same bits); and kLaneFma, true where the ISA multiplies by one lane of
-// a vector directly (NEON), with fma_lane<L>(c, b, a) = c + b * a[L] there.
+// a vector directly (NEON), with fma_lane<L>(c, b, a) = c + b * a[L] there. Operand = Vec:
+// V is the float32 GEMM tile's operand policy (gemm/sgemm_tile.h).
+//
+// The bf16 GEMM's packed words (32 bits: the bfloat16 pair of one k step, k even in the low
+// half): x86 structs have Words, load_words(p) (kLanes words, p aligned), broadcast_word(p)
+// (the word at p in every lane), and low_bf16(w) / high_bf16(w), the lanes' pairs widened to
+// float32 (exact: a bfloat16 is a float32's top half). Bf16PairsWidened<V> and
+// Avx512Bf16Pairs, at the end, are the bf16 operand policies.
 //
 // Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
 // function compiled with wider ISA flags can be merged into a narrower file by the linker.
@@ -36,7 +43,9 @@ namespace {
 #if defined(__AVX2__) && defined(__FMA__)
 struct Avx2 {
   using Vec = __m256;
+  using Operand = Vec;
   using Mask = __m256;
+  using Words = __m256i;
   static constexpr int kLanes = 8;
   static constexpr bool kLaneFma = false;
   static Vec zero() { return _mm256_setzero_ps(); }
@@ -69,6 +78,12 @@ struct Avx2 {
     return _mm256_blendv_ps(_mm256_max_ps(v, acc), v, _mm256_cmp_ps(v, v, _CMP_UNORD_Q));
   }
   static Vec fma(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+  static Words load_words(const float* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
+  static Words broadcast_word(const float* p) { return _mm256_castps_si256(_mm256_broadcast_ss(p)); }
+  static Vec low_bf16(Words w) { return _mm256_castsi256_ps(_mm256_slli_epi32(w, 16)); }
+  static Vec high_bf16(Words w) {
+    return _mm256_castsi256_ps(_mm256_and_si256(w, _mm256_set1_epi32(static_cast<int>(0xffff0000u))));
+  }
   static Vec floor(Vec a) { return _mm256_floor_ps(a); }
   static Mask less(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
   static Mask greater(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
@@ -95,7 +110,9 @@ struct Avx2 {
 #if defined(__AVX512F__)
 struct Avx512 {
   using Vec = __m512;
+  using Operand = Vec;
   using Mask = __mmask16;
+  using Words = __m512i;
   static constexpr int kLanes = 16;
   static constexpr __mmask16 kAll = 0xffff;
   static constexpr bool kLaneFma = false;
@@ -125,6 +142,12 @@ struct Avx512 {
     return _mm512_mask_mov_ps(max(v, acc), _mm512_cmp_ps_mask(v, v, _CMP_UNORD_Q), v);
   }
   static Vec fma(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+  static Words load_words(const float* p) { return _mm512_load_si512(p); }
+  static Words broadcast_word(const float* p) { return _mm512_castps_si512(_mm512_set1_ps(*p)); }
+  static Vec low_bf16(Words w) { return _mm512_castsi512_ps(_mm512_maskz_slli_epi32(kAll, w, 16)); }
+  static Vec high_bf16(Words w) {
+    return _mm512_castsi512_ps(_mm512_maskz_and_epi32(kAll, w, _mm512_set1_epi32(static_cast<int>(0xffff0000u))));
+  }
   // Masked or zero-masked forms throughout: GCC 12's plain ones start from an undefined
   // register and warn (-Wmaybe-uninitialized).
   static Vec floor(Vec a) { return _mm512_mask_roundscale_ps(a, kAll, a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC); }
@@ -147,6 +170,7 @@ struct Avx512 {
 #if defined(__aarch64__)
 struct Neon {
   using Vec = float32x4_t;
+  using Operand = Vec;
   using Mask = uint32x4_t;
   static constexpr int kLanes = 4;
   static constexpr bool kLaneFma = true;
@@ -202,6 +226,36 @@ struct Neon {
     const float32x2_t s = vpmax_f32(vget_low_f32(v), vget_high_f32(v));
     return vget_lane_f32(vpmax_f32(s, s), 0);
   }
+};
+#endif
+
+#if defined(__x86_64__)
+// The bf16 GEMM tile's operand policy where the CPU lacks vdpbf16ps: a k step's pairs widened
+// to float32, then c + odd product, then + even product, each an FMA of exact products: what
+// vdpbf16ps computes, apart from its flushing of denormal inputs and results to zero.
+template <class V>
+struct Bf16PairsWidened {
+  struct Operand {
+    typename V::Vec low, high;
+  };
+  static Operand widen(typename V::Words w) { return {V::low_bf16(w), V::high_bf16(w)}; }
+  static Operand load(const float* p) { return widen(V::load_words(p)); }
+  static Operand broadcast(const float* p) { return widen(V::broadcast_word(p)); }
+  static typename V::Vec fma(const Operand& a, const Operand& b, typename V::Vec c) {
+    return V::fma(a.low, b.low, V::fma(a.high, b.high, c));
+  }
+};
+#endif
+
+#if defined(__AVX512BF16__)
+// The bf16 GEMM tile's operand policy on AVX512-BF16: one vdpbf16ps per k step and vector.
+struct Avx512Bf16Pairs {
+  using Operand = __m512bh;
+  static Operand load(const float* p) { return reinterpret_cast<Operand>(_mm512_load_si512(p)); }
+  static Operand broadcast(const float* p) {
+    return reinterpret_cast<Operand>(_mm512_castps_si512(_mm512_set1_ps(*p)));
+  }
+  static __m512 fma(Operand a, Operand b, __m512 c) { return _mm512_dpbf16_ps(c, a, b); }
 };
 #endif
 

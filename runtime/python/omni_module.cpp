@@ -65,11 +65,13 @@ class PySession {
  public:
   PySession(const std::string& path, int threads, const std::optional<std::string>& precision, const std::string& kernels,
             std::size_t max_arena_bytes, const std::optional<std::string>& isa) {
-    if (precision && *precision != "fp32") {
-      throw py::value_error("precision '" + *precision + "': this runtime runs fp32 models only (precision=None or 'fp32')");
-    }
     if (threads < 1) throw py::value_error("threads must be at least 1, got " + std::to_string(threads));
     omni::SessionOptions options;
+    if (precision) {
+      const std::optional<omni::kernels::Precision> parsed = omni::kernels::parse_precision(*precision);
+      if (!parsed) throw py::value_error("precision must be 'fp32' or 'bf16', got '" + *precision + "'");
+      options.precision = *parsed;
+    }
     options.threads = threads;
     options.max_arena_bytes = max_arena_bytes;
     if (kernels == "fastest") {
@@ -210,7 +212,8 @@ PYBIND11_MODULE(_omni, m) {
   py::class_<PySession>(m, "Session", R"(A loaded model (omni::Session).
 
 Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, isa=None)
-  precision: None or "fp32" (the only precision this runtime runs).
+  precision: None or "fp32" (the default), or "bf16": Gemm and MatMul multiply operands
+    rounded to bfloat16 and sum in float32; every other op stays float32.
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.
   isa: the best instruction set the kernels may use ("avx512", "avx2", "neon",

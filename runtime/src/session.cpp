@@ -11,6 +11,7 @@
 #include <new>
 
 #include "memory_planner.h"
+#include "precision_plan.h"
 #include "omni/graph/graph.h"
 #include "omni/graph/model_file.h"
 #include "omni/kernels/registry.h"
@@ -95,9 +96,10 @@ void Session::Impl::plan(const SessionOptions& options) {
 
   // Choose and prepare kernels.
   steps.resize(order.size());
+  const std::vector<kernels::Precision> precisions = node_precisions(graph, options.precision, options.float32_heads);
   for (size_t k = 0; k < order.size(); ++k) {
     const graph::Node& node = graph.nodes[order[k]];
-    kernels::PrepareContext ctx(graph, node, kernels::active_isa(options.max_isa));
+    kernels::PrepareContext ctx(graph, node, kernels::active_isa(options.max_isa), precisions[order[k]]);
     auto& registry = kernels::KernelRegistry::global();
     const kernels::Kernel* kernel =
         options.kernels == KernelChoice::kReference ? registry.reference(node.op) : registry.select(ctx);

@@ -1,6 +1,7 @@
 // The packed Gemm kernel against the reference Gemm on every ISA of this CPU: odd sizes and
 // tails of M, N, K, both transposes, alpha / beta, every shape of C, constant or runtime
-// operands. Tolerance and determinism checks: optimized_test_util.h.
+// operands; and its bf16 form (Precision::kBf16) on the same cases. Tolerance and determinism
+// checks: optimized_test_util.h.
 #include <gtest/gtest.h>
 
 #include "optimized_test_util.h"
@@ -17,8 +18,9 @@ struct GemmCase {
   bool constant_a = false, constant_b = true;
 };
 
-void expect_case(const GemmCase& p, uint32_t seed) {
-  SCOPED_TRACE("M" + std::to_string(p.m) + " N" + std::to_string(p.n) + " K" + std::to_string(p.k) +
+void expect_case(const GemmCase& p, uint32_t seed, kernels::Precision precision = kernels::Precision::kFloat32) {
+  SCOPED_TRACE(std::string(kernels::precision_name(precision)) + " M" + std::to_string(p.m) + " N" +
+               std::to_string(p.n) + " K" + std::to_string(p.k) +
                (p.trans_a ? " A^T" : "") + (p.trans_b ? " B^T" : "") + " alpha " + std::to_string(p.alpha) +
                " beta " + std::to_string(p.beta) + (p.no_c ? " no C" : " C " + graph::to_string(p.c)));
   NodeCase c{.op = "Gemm"};
@@ -31,7 +33,8 @@ void expect_case(const GemmCase& p, uint32_t seed) {
   if (!p.no_c) c.input(Tensor::f32(p.c, random_floats(static_cast<size_t>(graph::numel(p.c)), seed + 2)));
   c.attr("transA", int64_t{p.trans_a}).attr("transB", int64_t{p.trans_b});
   c.attr("alpha", p.alpha).attr("beta", p.beta);
-  expect_matches_reference(c, p.k, "gemm_f32_packed");
+  expect_matches_reference(c, p.k, precision == kernels::Precision::kBf16 ? "gemm_bf16_packed" : "gemm_f32_packed",
+                           precision);
 }
 
 TEST(GemmOptimized, OddSizesAndTails) {
@@ -71,6 +74,18 @@ TEST(GemmOptimized, ConstantAndRuntimeOperands) {
     for (bool cb : {false, true}) {
       expect_case({.m = 20, .n = 40, .k = 24, .c = {40}, .no_c = false, .constant_a = ca, .constant_b = cb}, seed++ * 3);
     }
+}
+
+TEST(GemmOptimized, Bf16) {
+  uint32_t seed = 400;
+  for (int64_t m : {1, 13, 33})
+    for (int64_t k : {1, 2, 13, 300}) {  // odd K: the last pair's second half is padding
+      expect_case({.m = m, .n = 17, .k = k, .trans_b = true, .c = {17}, .no_c = false}, seed++ * 3,
+                  kernels::Precision::kBf16);
+    }
+  expect_case({.m = 13, .n = 17, .k = 33, .trans_a = true, .alpha = 0.5f, .beta = -2.0f, .c = {13, 17}, .no_c = false,
+               .constant_a = true, .constant_b = false},
+              seed++ * 3, kernels::Precision::kBf16);
 }
 
 TEST(GemmOptimized, FallsBackWithoutSimd) {

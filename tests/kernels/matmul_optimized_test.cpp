@@ -1,6 +1,7 @@
 // The packed MatMul kernel against the reference MatMul on every ISA of this CPU: 2-D, 1-D
 // operands, batches folded into M (constant B without batch dims), broadcast batches, and
-// runtime B (attention-style products). Tolerance and determinism: optimized_test_util.h.
+// runtime B (attention-style products); and its bf16 form (Precision::kBf16). Tolerance and
+// determinism: optimized_test_util.h.
 #include <gtest/gtest.h>
 
 #include "optimized_test_util.h"
@@ -8,13 +9,24 @@
 namespace omni::testing {
 namespace {
 
-void expect_case(const Shape& a, const Shape& b, bool constant_b, uint32_t seed) {
-  SCOPED_TRACE("A " + graph::to_string(a) + " B " + graph::to_string(b) + (constant_b ? " constant" : " runtime"));
+void expect_case(const Shape& a, const Shape& b, bool constant_b, uint32_t seed,
+                 kernels::Precision precision = kernels::Precision::kFloat32) {
+  SCOPED_TRACE(std::string(kernels::precision_name(precision)) + " A " + graph::to_string(a) + " B " +
+               graph::to_string(b) + (constant_b ? " constant" : " runtime"));
   NodeCase c{.op = "MatMul"};
   c.input(Tensor::f32(a, random_floats(static_cast<size_t>(graph::numel(a)), seed)));
   Tensor tb = Tensor::f32(b, random_floats(static_cast<size_t>(graph::numel(b)), seed + 1));
   constant_b ? c.constant(tb) : c.input(tb);
-  expect_matches_reference(c, a.back(), "matmul_f32_packed");
+  expect_matches_reference(c, a.back(), precision == kernels::Precision::kBf16 ? "matmul_bf16_packed" : "matmul_f32_packed",
+                           precision);
+}
+
+TEST(MatMulOptimized, Bf16) {
+  const auto bf16 = kernels::Precision::kBf16;
+  expect_case({7, 31}, {31, 13}, true, 300, bf16);
+  expect_case({2, 7, 33}, {33, 65}, true, 302, bf16);       // batches folded into rows
+  expect_case({2, 3, 5, 8}, {2, 3, 8, 6}, false, 304, bf16);  // attention-style: runtime B per batch
+  expect_case({9}, {2, 9, 6}, false, 306, bf16);
 }
 
 TEST(MatMulOptimized, OddSizesAndTails) {

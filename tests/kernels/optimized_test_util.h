@@ -11,7 +11,10 @@
 // S = the same sum over |terms|, Higham's bound), so we allow
 //   |optimized - reference| <= (2 K + 8) * u * S  (+ 1e-30 for exact zeros)
 // elementwise, where S is the reference kernel run on the absolute values of every input and
-// float attribute, without the activation (ReLU only shrinks differences).
+// float attribute, without the activation (ReLU only shrinks differences). At
+// Precision::kBf16 the optimized kernel multiplies operands rounded to bfloat16 (8 significant
+// bits: relative error <= 2^-8 each), so each product is off by at most (2^-7 + 2^-16) of its
+// magnitude: (2^-7 + 2^-15) * S more is allowed.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -97,36 +100,41 @@ struct NodeCase {
 // The thread counts every optimized kernel is checked at against 1 thread: 2 to this.
 inline constexpr int kMaxTestThreads = 4;
 
-inline SessionOptions fastest(int threads) {
+inline SessionOptions fastest(int threads, kernels::Precision precision = kernels::Precision::kFloat32) {
   SessionOptions o;
   o.threads = threads;
   o.kernels = KernelChoice::kFastest;
+  o.precision = precision;
+  o.float32_heads = false;  // the node under test is its graph's output head
   return o;
 }
 
 // The kernel the session picks for the node under the current ISA cap.
-inline std::string chosen_kernel(const NodeCase& c) {
-  Session s = Session::from_graph(c.make().build(), fastest(1));
+inline std::string chosen_kernel(const NodeCase& c, kernels::Precision precision = kernels::Precision::kFloat32) {
+  Session s = Session::from_graph(c.make().build(), fastest(1, precision));
   return s.steps().at(0).kernel;
 }
 
 // Runs the case on every optimized ISA and checks kernel choice, tolerance and thread
 // determinism. `k` is the length of the sums; `variant` a part of the expected kernel name
 // (e.g. "im2col"), or empty to accept any optimized kernel.
-inline void expect_matches_reference(const NodeCase& c, int64_t k, const std::string& variant) {
+inline void expect_matches_reference(const NodeCase& c, int64_t k, const std::string& variant,
+                                     kernels::Precision precision = kernels::Precision::kFloat32) {
   const std::vector<float> expected = c.make().run()[0].values<float>();
   const std::vector<float> magnitude = c.make(true).run()[0].values<float>();
   const double u = std::ldexp(1.0, -24);
-  const double factor = (2.0 * static_cast<double>(k) + 8.0) * u;
+  const double factor = (2.0 * static_cast<double>(k) + 8.0) * u +
+                        (precision == kernels::Precision::kBf16 ? std::ldexp(1.0, -7) + std::ldexp(1.0, -15) : 0.0);
   for (Isa isa : optimized_isas()) {
     ScopedIsaCap cap(isa);
     SCOPED_TRACE(std::string("isa ") + std::string(kernels::isa_name(isa)));
-    const std::string kernel = chosen_kernel(c);
+    const std::string kernel = chosen_kernel(c, precision);
     EXPECT_NE(kernel.find(std::string(kernels::isa_name(isa))), std::string::npos) << "chose " << kernel;
     EXPECT_NE(kernel.find(variant), std::string::npos) << "chose " << kernel << ", expected a " << variant << " kernel";
-    const Tensor one = c.make().run(1, fastest(1))[0];
+    const Tensor one = c.make().run(1, fastest(1, precision))[0];
     for (int threads = 2; threads <= kMaxTestThreads; ++threads) {
-      EXPECT_EQ(one.bytes, c.make().run(1, fastest(threads))[0].bytes) << "1 and " << threads << " threads differ";
+      EXPECT_EQ(one.bytes, c.make().run(1, fastest(threads, precision))[0].bytes)
+          << "1 and " << threads << " threads differ";
     }
     const std::vector<float> actual = one.values<float>();
     ASSERT_EQ(actual.size(), expected.size());

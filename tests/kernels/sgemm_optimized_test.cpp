@@ -1,9 +1,12 @@
-// The packed SGEMM driver and every micro-kernel this CPU runs (including those no op kernel
-// picks by default), against a double-precision loop written here: odd sizes and tails of M,
-// N and K, K across several K blocks, more than one macro tile, transposed operands, and every
-// epilogue step. Tolerance: |got - exact| <= (K + 8) * 2^-24 * S with S the sum of the
-// magnitudes of all terms of the element (the float error bound of a K-term sum plus the
-// epilogue's few roundings), see optimized_test_util.h.
+// The packed GEMM driver and every micro-kernel this CPU runs (including those no op kernel
+// picks by default; the bf16 ones too), against a double-precision loop written here: odd
+// sizes and tails of M, N and K, K across several K blocks, more than one macro tile,
+// transposed operands, and every epilogue step. Tolerance: |got - exact| <= (K + 8) * 2^-24 * S
+// with S the sum of the magnitudes of all terms of the element (the float error bound of a
+// K-term sum plus the epilogue's few roundings), see optimized_test_util.h. For bf16 kernels
+// "exact" is the product of the operands rounded to bfloat16 (nearest, ties to even): those
+// products are exact in float32, so the same bound holds and a packing that truncated, or
+// paired the wrong k, would be far outside it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +15,7 @@
 
 #include "gemm/sgemm.h"
 #include "gemm/sgemm_microkernels.h"
+#include "omni/kernels/half.h"
 #include "op_test.h"
 
 namespace omni::kernels::gemm {
@@ -66,14 +70,17 @@ void check(const SgemmMicroKernelInfo& uk, const Problem& p, uint32_t seed, bool
   if (prepacked) plan.pack_b(bv, packed_b.data());
   sgemm(plan, av, nullptr, bv, prepacked ? packed_b.data() : nullptr, c.data(), ldc, ep, scratch.data(), threads);
 
+  const bool bf16 = uk.operands == PackedOperands::kBf16Pairs;
+  auto operand = [&](float x) { return bf16 ? BFloat16::from_float(x).to_float() : x; };
   const double u = std::ldexp(1.0, -24);
   int bad = 0;
   for (int64_t i = 0; i < p.m; ++i) {
     for (int64_t j = 0; j < p.n; ++j) {
       double acc = 0.0, mag = 0.0;
       for (int64_t kk = 0; kk < p.k; ++kk) {
-        acc += double(av.at(i, kk)) * bv.at(kk, j);
-        mag += std::fabs(double(av.at(i, kk)) * bv.at(kk, j));
+        const double term = double(operand(av.at(i, kk))) * operand(bv.at(kk, j));
+        acc += term;
+        mag += std::fabs(term);
       }
       if (p.row_scale) acc *= scale[i], mag *= scale[i];
       if (p.row_shift) acc += shift[i], mag += std::fabs(shift[i]);
@@ -96,7 +103,7 @@ void check(const SgemmMicroKernelInfo& uk, const Problem& p, uint32_t seed, bool
 std::vector<const SgemmMicroKernelInfo*> runnable_microkernels() {
   std::vector<const SgemmMicroKernelInfo*> out;
   for (const SgemmMicroKernelInfo* uk : all_sgemm_microkernels()) {
-    if (isa_available(uk->isa)) out.push_back(uk);
+    if (runs_here(*uk)) out.push_back(uk);
   }
   return out;
 }
@@ -112,7 +119,39 @@ TEST(Sgemm, EveryArchitectureHasAMicroKernel) {
       const SgemmMicroKernelInfo* uk = sgemm_microkernel(isa, m);
       ASSERT_NE(uk, nullptr) << isa_name(isa) << " M " << m;
       EXPECT_EQ(uk->isa, isa) << uk->name;
+      EXPECT_EQ(uk->operands, PackedOperands::kF32) << uk->name;
     }
+  }
+}
+
+TEST(Sgemm, Bf16KernelsRunOnEveryX86IsaAndPreferVdpbf16ps) {
+  for (Isa isa : available_isas()) {
+    const SgemmMicroKernelInfo* uk = gemm_microkernel(isa, PackedOperands::kBf16Pairs, 64);
+#if defined(__x86_64__)
+    if (isa == Isa::kReference) continue;
+    ASSERT_NE(uk, nullptr) << isa_name(isa);
+    EXPECT_EQ(uk->isa, isa) << uk->name;
+    EXPECT_EQ(uk->operands, PackedOperands::kBf16Pairs) << uk->name;
+    EXPECT_TRUE(runs_here(*uk)) << uk->name;
+    EXPECT_EQ(uk->needs_avx512_bf16, isa == Isa::kAvx512 && cpu_features().avx512_bf16) << uk->name;
+#else
+    EXPECT_EQ(uk, nullptr) << isa_name(isa);
+#endif
+  }
+}
+
+TEST(Sgemm, Bf16RoundsOperandsToNearestEven) {
+  // 1 + 2^-8 + 2^-9 rounds up to 1 + 2^-7 in bfloat16 (7 fraction bits); 1 + 2^-8 is a tie and
+  // rounds to even, 1. With B = 1 (exact), C is the sum of A's rounded values.
+  const float a[3] = {1.0f + 0x1p-8f + 0x1p-9f, 1.0f + 0x1p-8f, -3.0f};
+  const float b[3] = {1.0f, 1.0f, 1.0f};
+  for (const SgemmMicroKernelInfo* uk : runnable_microkernels()) {
+    if (uk->operands != PackedOperands::kBf16Pairs) continue;
+    const SgemmPlan plan(uk, 1, 1, 3);
+    AlignedFloats scratch(plan.packed_a_floats() + plan.packed_b_floats());
+    float c = 0.0f;
+    sgemm(plan, {a, 3, 1}, nullptr, {b, 1, 1}, nullptr, &c, 1, {}, scratch.data(), 1);
+    EXPECT_EQ(c, (1.0f + 0x1p-7f) + 1.0f - 3.0f) << uk->name;
   }
 }
 

@@ -305,6 +305,21 @@ TEST(Cast, FloatToBFloat16RoundsToNearestEven) {
   EXPECT_EQ(cast(f32_bits({0x7f800001, 0xffc00000}), kBFloat16).values<uint16_t>(), (std::vector<uint16_t>{0x7fc0, 0xffc0}));
 }
 
+// Every bfloat16 value h (finite, both signs) as the top half of a float whose low half is
+// just under, at and just over the midpoint to h + 1: down, to even, up.
+TEST(Cast, EveryBFloat16MidpointRoundsToEven) {
+  std::vector<uint32_t> inputs;
+  std::vector<uint16_t> expected;
+  for (uint32_t h = 0; h < 0x10000; ++h) {
+    if ((h & 0x7f80u) == 0x7f80u) continue;  // Inf and NaN
+    for (uint32_t low : {0x7fffu, 0x8000u, 0x8001u}) {
+      inputs.push_back(h << 16 | low);
+      expected.push_back(static_cast<uint16_t>(low < 0x8000u || (low == 0x8000u && h % 2 == 0) ? h : h + 1));
+    }
+  }
+  EXPECT_EQ(cast(f32_bits(inputs), kBFloat16).values<uint16_t>(), expected);
+}
+
 TEST(Cast, BFloat16ToFloatIsExact) {
   const Tensor y = cast(bits16(DType::kBFloat16, {0x3f80, 0xc040, 0x7f80, 0x8000, 0x0001, 0x3eab}), kFloat);
   EXPECT_EQ(bits_of(y.values<float>()),

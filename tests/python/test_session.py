@@ -124,6 +124,17 @@ class SessionTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "isa must be"):
             omni.Session(golden_model("act"), isa="sse")
 
+    def test_bf16_gemm_and_matmul_stay_within_the_accuracy_bound(self):
+        bf16 = omni.Session(golden_model("act"), precision="bf16")
+        kernels = [kernel for _, kernel in bf16.steps]
+        if os.uname().machine == "x86_64":
+            self.assertTrue(any("bf16" in kernel for kernel in kernels), kernels)
+        reference = self.session.run(self.feeds)["actions"]
+        actions = bf16.run(self.feeds)["actions"]
+        # The bound for reduced precision: 1e-2 x max(1, max |reference|).
+        bound = 1e-2 * max(1.0, float(np.abs(reference).max()))
+        self.assertLessEqual(float(np.abs(actions - reference).max()), bound)
+
     def test_runtime_errors_carry_the_runtime_message(self):
         with self.assertRaisesRegex(omni.Error, "task_a"):
             self.session.set_task("task_c")
@@ -137,7 +148,7 @@ class SessionTest(unittest.TestCase):
         self.assertIn("bad.omni", str(caught.exception))
         with self.assertRaises(omni.Error):
             omni.Session(os.path.join(work, "missing.omni"))
-        with self.assertRaisesRegex(ValueError, "fp32"):
+        with self.assertRaisesRegex(ValueError, "precision must be 'fp32' or 'bf16'"):
             omni.Session(golden_model("act"), precision="int8")
         with self.assertRaisesRegex(ValueError, "threads"):
             omni.Session(golden_model("act"), threads=0)

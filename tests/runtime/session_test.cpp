@@ -201,6 +201,37 @@ TEST(Session, MaxIsaCapsTheKernelsOfThisSessionOnly) {
   }
 }
 
+// x -> Gemm -> Relu -> Gemm -> Reshape -> y: at bf16 the first Gemm multiplies in bf16, the
+// second (the output head: nothing but a Reshape after it) stays float32.
+TEST(Session, Bf16PrecisionKeepsTheOutputHeadInFloat32) {
+  Graph g;
+  const ValueId x = g.add_input("x", DType::kFloat32, {8, 64});
+  const auto w1 = testing::random_floats(64 * 32, 1), w2 = testing::random_floats(32 * 16, 2);
+  const ValueId hidden = g.add_value("hidden", DType::kFloat32, {});
+  const ValueId relu = g.add_value("relu", DType::kFloat32, {});
+  const ValueId head = g.add_value("head", DType::kFloat32, {});
+  const ValueId y = g.add_value("y", DType::kFloat32, {});
+  g.add_node("Gemm", {x, g.add_constant<float>("w1", {64, 32}, w1)}, {hidden}, {}, "body");
+  g.add_node("Relu", {hidden}, {relu});
+  g.add_node("Gemm", {relu, g.add_constant<float>("w2", {32, 16}, w2)}, {head}, {}, "head");
+  const std::vector<int64_t> shape = {16, 8};
+  g.add_node("Reshape", {head, g.add_constant<int64_t>("shape", {2}, shape)}, {y});
+  g.outputs = {y};
+  SessionOptions bf16, bf16_heads;
+  bf16.precision = bf16_heads.precision = kernels::Precision::kBf16;
+  bf16_heads.float32_heads = false;
+  const bool x86 = kernels::active_isa() >= kernels::Isa::kAvx2;  // where bf16 kernels exist
+  auto uses_bf16 = [](const Session& s, size_t step) {
+    return s.steps().at(step).kernel.find("bf16") != std::string::npos;
+  };
+  const Session plain = Session::from_graph(g), at_bf16 = Session::from_graph(g, bf16),
+                everything = Session::from_graph(g, bf16_heads);
+  EXPECT_FALSE(uses_bf16(plain, 0) || uses_bf16(plain, 2));
+  EXPECT_EQ(uses_bf16(at_bf16, 0), x86) << at_bf16.steps()[0].kernel;
+  EXPECT_FALSE(uses_bf16(at_bf16, 2)) << at_bf16.steps()[2].kernel;
+  EXPECT_EQ(uses_bf16(everything, 2), x86) << everything.steps()[2].kernel;
+}
+
 TEST(Session, RunTimedTimesEveryStepAndComputesWhatRunDoes) {
   Session s = Session::from_graph(relu_chain(4));
   const auto in = testing::random_floats(4 * 256, 5);

@@ -47,6 +47,7 @@
 #include "omni/error.h"
 #include "omni/graph/metadata.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/precision.h"
 
 namespace omni {
 
@@ -124,6 +125,13 @@ struct SessionOptions {
   // variable OMNI_ISA, kernels::set_isa_cap). kReference gives the plain reference kernels'
   // code paths wherever an optimized kernel would be ISA-specific.
   kernels::Isa max_isa = kernels::Isa::kAvx512;
+  // The arithmetic of Gemm and MatMul (omni/kernels/precision.h): kBf16 rounds their operands
+  // to bfloat16 and sums in float32; every other op stays float32.
+  kernels::Precision precision = kernels::Precision::kFloat32;
+  // Below float32: the output heads (the last layers before a graph output, whose rounding
+  // reaches the outputs unaveraged; runtime/src/precision_plan.h) stay float32. false puts
+  // them at `precision` too.
+  bool float32_heads = true;
 };
 
 // Where the time and memory of a loaded session go.

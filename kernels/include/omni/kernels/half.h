@@ -66,8 +66,10 @@ struct BFloat16 {
     const uint32_t x = std::bit_cast<uint32_t>(f);
     // NaN: keep sign and payload's top bits, force quiet (the payload may lie in the low bits only).
     if ((x & 0x7fffffffu) > 0x7f800000u) return BFloat16{static_cast<uint16_t>((x >> 16) | 0x0040u)};
-    // Round the low 16 bits away; a carry runs into the exponent (the largest finite values give inf).
-    return BFloat16{static_cast<uint16_t>(detail::shift_right_rounding_to_even(x, 16))};
+    // Round the low 16 bits away, ties to even (adding 0x7fff carries iff they exceed half,
+    // plus the kept lowest bit for a tie: no branch, so packing loops vectorize); a carry runs
+    // into the exponent (the largest finite values give inf).
+    return BFloat16{static_cast<uint16_t>((x + 0x7fffu + ((x >> 16) & 1u)) >> 16)};
   }
 
   constexpr float to_float() const { return std::bit_cast<float>(static_cast<uint32_t>(bits) << 16); }

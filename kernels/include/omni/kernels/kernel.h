@@ -19,6 +19,7 @@
 
 #include "omni/graph/graph.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/precision.h"
 #include "omni/kernels/tensor_ref.h"
 
 namespace omni::kernels {
@@ -32,12 +33,15 @@ struct KernelState {
 class PrepareContext {
  public:
   // isa: what the session's kernels may use (cpu_features.h); by default the process-wide one.
-  PrepareContext(const graph::Graph& graph, const graph::Node& node, Isa isa = active_isa())
-      : graph_(graph), node_(node), isa_(isa) {}
+  // precision: the arithmetic of the GEMM-based kernels (precision.h).
+  PrepareContext(const graph::Graph& graph, const graph::Node& node, Isa isa = active_isa(),
+                 Precision precision = Precision::kFloat32)
+      : graph_(graph), node_(node), isa_(isa), precision_(precision) {}
 
   const graph::Node& node() const { return node_; }
   const graph::Graph& graph() const { return graph_; }
   Isa isa() const { return isa_; }
+  Precision precision() const { return precision_; }
   size_t num_inputs() const { return node_.inputs.size(); }
   size_t num_outputs() const { return node_.outputs.size(); }
   bool has_input(size_t i) const { return node_.has_input(i); }
@@ -50,6 +54,7 @@ class PrepareContext {
   const graph::Graph& graph_;
   const graph::Node& node_;
   Isa isa_;
+  Precision precision_;
 };
 
 struct RunContext {

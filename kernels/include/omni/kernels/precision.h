@@ -1,0 +1,23 @@
+// The arithmetic a session's GEMM-based kernels (Gemm, MatMul) use.
+//
+//   kFloat32  float32 operands and sums.
+//   kBf16     operands rounded to bfloat16 (nearest, ties to even) as they are packed, their
+//             products (exact in float32) summed in float32, the epilogue (bias, scale,
+//             residual, ReLU) in float32: vdpbf16ps on AVX512-BF16, twice the multiply-adds of
+//             an FMA per instruction; on other x86 CPUs the same products through float32 FMAs
+//             (correct, not faster). Where no bf16 kernel exists (aarch64, the reference
+//             kernels) the node runs in float32.
+// Other ops (convolutions, attention, norms) compute in float32 either way.
+#pragma once
+
+#include <optional>
+#include <string_view>
+
+namespace omni::kernels {
+
+enum class Precision { kFloat32, kBf16 };
+
+std::string_view precision_name(Precision precision);  // "fp32", "bf16"
+std::optional<Precision> parse_precision(std::string_view name);
+
+}  // namespace omni::kernels

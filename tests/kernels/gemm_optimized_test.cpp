@@ -77,6 +77,9 @@ TEST(GemmOptimized, ConstantAndRuntimeOperands) {
 }
 
 TEST(GemmOptimized, Bf16) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "bf16 kernels are x86's; elsewhere a bf16 session runs float32 (Session tests)";
+#endif
   uint32_t seed = 400;
   for (int64_t m : {1, 13, 33})
     for (int64_t k : {1, 2, 13, 300}) {  // odd K: the last pair's second half is padding

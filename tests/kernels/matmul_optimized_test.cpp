@@ -22,6 +22,9 @@ void expect_case(const Shape& a, const Shape& b, bool constant_b, uint32_t seed,
 }
 
 TEST(MatMulOptimized, Bf16) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "bf16 kernels are x86's; elsewhere a bf16 session runs float32 (Session tests)";
+#endif
   const auto bf16 = kernels::Precision::kBf16;
   expect_case({7, 31}, {31, 13}, true, 300, bf16);
   expect_case({2, 7, 33}, {33, 65}, true, 302, bf16);       // batches folded into rows

@@ -36,10 +36,9 @@ struct GemmState : KernelState {
 
 using gemm::PackedOperands;
 
-// The float32 kernel is the fallback at every precision; the bf16 one serves Precision::kBf16.
 template <Isa kIsa, PackedOperands kOperands> bool supports_gemm(const PrepareContext& ctx) {
   if (ctx.isa() != kIsa || !gemm::gemm_microkernel(kIsa, kOperands, 1)) return false;
-  if (kOperands != PackedOperands::kF32 && gemm::packed_operands(ctx.precision()) != kOperands) return false;
+  if (!gemm::serves(kOperands, ctx.precision())) return false;
   for (size_t i = 0; i < ctx.num_inputs(); ++i) {
     if (ctx.has_input(i) && ctx.input(i).dtype != DType::kFloat32) return false;
   }

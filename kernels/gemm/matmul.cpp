@@ -28,10 +28,9 @@ struct MatMulState : KernelState {
 
 using gemm::PackedOperands;
 
-// The float32 kernel is the fallback at every precision; the bf16 one serves Precision::kBf16.
 template <Isa kIsa, PackedOperands kOperands> bool supports_matmul(const PrepareContext& ctx) {
   if (ctx.isa() != kIsa || !gemm::gemm_microkernel(kIsa, kOperands, 1)) return false;
-  if (kOperands != PackedOperands::kF32 && gemm::packed_operands(ctx.precision()) != kOperands) return false;
+  if (!gemm::serves(kOperands, ctx.precision())) return false;
   return ctx.input(0).dtype == DType::kFloat32 && ctx.input(1).dtype == DType::kFloat32;
 }
 

@@ -68,9 +68,11 @@ using SgemmMicroKernel = void (*)(size_t kc, const float* a, const float* b, flo
 // What a packed word holds (see above).
 enum class PackedOperands { kF32, kBf16Pairs };
 
-// The operands of a session precision's GEMMs.
-constexpr PackedOperands packed_operands(Precision precision) {
-  return precision == Precision::kBf16 ? PackedOperands::kBf16Pairs : PackedOperands::kF32;
+// Whether kernels packing these operands serve a node at this precision: float32 ones at
+// every precision (the fallback), the others only at their own.
+constexpr bool serves(PackedOperands operands, Precision precision) {
+  return operands == PackedOperands::kF32 ||
+         operands == (precision == Precision::kBf16 ? PackedOperands::kBf16Pairs : PackedOperands::kF32);
 }
 
 struct SgemmMicroKernelInfo {

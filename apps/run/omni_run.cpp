@@ -38,9 +38,10 @@ options:
   --reference            use the reference kernels only (the oracle; slow)
   --isa NAME             the best instruction set the kernels may use: avx512, avx2, neon or
                          reference (default: the CPU's best; OMNI_ISA caps it too)
-  --precision fp32|bf16  the arithmetic of Gemm and MatMul (default fp32); bf16 rounds their
-                         operands to bfloat16 and sums in float32 (AVX512-BF16's vdpbf16ps
-                         where the CPU has it); every other op stays float32
+  --precision fp32|bf16  the arithmetic of Gemm, MatMul and the im2col/1x1 convolutions
+                         (default fp32); bf16 rounds their operands to bfloat16 and sums in
+                         float32 (AVX512-BF16's vdpbf16ps where the CPU has it); every other
+                         op (Winograd convolutions included) stays float32
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)

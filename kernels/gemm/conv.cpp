@@ -15,6 +15,11 @@
 // scratch; one pass then adds the residual, applies ReLU and writes Y. Every element is the
 // same chain of FMAs either way (k ascending from zero), so the two agree bitwise.
 //
+// At Precision::kBf16 the bf16 micro-kernels multiply: the weights are rounded when packed at
+// load, the im2col rows as each panel is packed (two rows of k staged in float32, stored as one
+// row of pair words); sums and epilogue stay float32. Both forms are one template over the
+// packed operands.
+//
 // Supports float32 1-D and 2-D convs with group == 1 and constant weights, on an ISA with an
 // SGEMM micro-kernel; everything else falls back to the reference kernels.
 #include <algorithm>
@@ -28,6 +33,7 @@
 namespace omni::kernels {
 namespace {
 
+using gemm::PackedOperands;
 using gemm::SgemmPlan;
 using graph::WindowAxis;
 
@@ -56,10 +62,11 @@ std::vector<WindowAxis> conv_axes(const PrepareContext& ctx) {
 }
 
 using PackPanelFn = void (*)(const ConvGemmState&, const float*, int64_t, float*);
-PackPanelFn im2col_packer(int width, int64_t stride);
+PackPanelFn im2col_packer(int width, int64_t stride, PackedOperands operands);
 
-bool supports_conv_gemm(const PrepareContext& ctx, Isa isa) {
-  if (ctx.isa() != isa || !gemm::sgemm_microkernel(isa) || !im2col_packer(gemm::sgemm_microkernel(isa)->nr, 1)) {
+bool supports_conv_gemm(const PrepareContext& ctx, Isa isa, PackedOperands operands) {
+  const gemm::SgemmMicroKernelInfo* uk = gemm::gemm_microkernel(isa, operands, 1);
+  if (ctx.isa() != isa || !uk || !gemm::serves(operands, ctx.precision()) || !im2col_packer(uk->nr, 1, operands)) {
     return false;
   }
   const graph::Shape& x = ctx.input(0).shape;
@@ -79,10 +86,12 @@ bool is_pointwise(const std::vector<WindowAxis>& axes) {
   });
 }
 
-template <Isa kIsa> bool supports_pointwise(const PrepareContext& ctx) {
-  return supports_conv_gemm(ctx, kIsa) && is_pointwise(conv_axes(ctx));
+template <Isa kIsa, PackedOperands kOperands> bool supports_1x1(const PrepareContext& ctx) {
+  return supports_conv_gemm(ctx, kIsa, kOperands) && is_pointwise(conv_axes(ctx));
 }
-template <Isa kIsa> bool supports_im2col(const PrepareContext& ctx) { return supports_conv_gemm(ctx, kIsa); }
+template <Isa kIsa, PackedOperands kOperands> bool supports_im2col(const PrepareContext& ctx) {
+  return supports_conv_gemm(ctx, kIsa, kOperands);
+}
 
 // Estimated cycles of the GEMM with `rows` on the micro-kernel's MR side and `cols` on its NR
 // side: the padded tile work over a K of `depth`, at NR lanes of FMA per cycle (two FMAs a
@@ -96,7 +105,8 @@ double pixel_rows_cycles(const gemm::SgemmMicroKernelInfo& uk, int64_t pixels, i
   return gemm_cycles(uk, pixels, filters, depth) + 2.0 * static_cast<double>(pixels * filters);
 }
 
-template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
+template <Isa kIsa, PackedOperands kOperands>
+std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
   auto s = std::make_unique<ConvGemmState>();
   const graph::Shape& x = ctx.input(0).shape;
   const graph::Shape& w = ctx.input(1).shape;
@@ -116,9 +126,9 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_conv_gemm(const Prepare
 
   const int64_t k = s->channels * s->ah.kernel * s->aw.kernel;
   const int64_t pixels = s->ah.output * s->aw.output;
-  const gemm::SgemmMicroKernelInfo* by_filters = gemm::sgemm_microkernel(kIsa, s->filters);
-  const gemm::SgemmMicroKernelInfo* by_pixels = gemm::sgemm_microkernel(kIsa, pixels);
-  s->pixel_rows = !s->pointwise && im2col_packer(by_pixels->mr, s->aw.stride) &&
+  const gemm::SgemmMicroKernelInfo* by_filters = gemm::gemm_microkernel(kIsa, kOperands, s->filters);
+  const gemm::SgemmMicroKernelInfo* by_pixels = gemm::gemm_microkernel(kIsa, kOperands, pixels);
+  s->pixel_rows = !s->pointwise && im2col_packer(by_pixels->mr, s->aw.stride, kOperands) &&
                   pixel_rows_cycles(*by_pixels, pixels, s->filters, k) <
                       gemm_cycles(*by_filters, s->filters, pixels, k);
   // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
@@ -154,6 +164,51 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
   std::fill(out + (s.ah.pad_begin + s.ah.input) * s.source_w, out + s.source_h * s.source_w, 0.0f);
 }
 
+// Where the rows k = 0, 1, ... of panel q go, one after another: a float32 row is NR words of
+// one k step; bf16 rows k and k + 1 are staged in float32 and stored as the NR pair words of
+// their step (an odd K's last pair padded with zeros by finish()).
+template <int NR, PackedOperands kOperands> class PanelRows {
+ public:
+  PanelRows(const ConvGemmState& s, int64_t q, float* packed) : s_(s), q_(q), packed_(packed) {}
+  // Where the next row's NR values go.
+  float* next() {
+    if constexpr (kOperands == PackedOperands::kF32) {
+      return next_step();
+    } else {
+      if (rows_ > 0 && rows_ % 2 == 0) store_pair();
+      return stage_[rows_++ % 2];
+    }
+  }
+  void finish() {
+    if constexpr (kOperands == PackedOperands::kBf16Pairs) {
+      if (rows_ % 2 == 1) std::fill(stage_[1], stage_[1] + NR, 0.0f);
+      if (rows_ > 0) store_pair();
+    }
+  }
+
+ private:
+  float* next_step() {
+    const int64_t kc = s_.plan.kernel().kc;
+    if (steps_ % kc == 0) {
+      const int64_t kb = steps_ / kc;
+      dst_ = packed_ + (s_.pixel_rows ? s_.plan.a_block_offset(q_, kb) : s_.plan.b_block_offset(q_, kb));
+    } else {
+      dst_ += NR;
+    }
+    ++steps_;
+    return dst_;
+  }
+  void store_pair() { s_.plan.kernel().pack_pairs(stage_[0], stage_[1], NR, next_step()); }
+
+  const ConvGemmState& s_;
+  const int64_t q_;
+  float* const packed_;
+  float* dst_ = nullptr;
+  int64_t steps_ = 0;  // steps stored
+  int64_t rows_ = 0;   // rows handed out (bf16)
+  float stage_[2][NR];
+};
+
 // Panel q of the im2col matrix of one image, packed (as a B panel, NR pixels wide; for pixel
 // rows as an A panel of cols^T, MR pixels wide: the same layout): row k = (c, kh, kw) holds,
 // for each of the panel's NR output pixels (oh, ow), source[c][oh * stride_h + kh * dil_h]
@@ -162,16 +217,14 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
 // the same run for every k, moved by the tap's offset (in narrow panels, one offset per
 // pixel). Columns past the end of N are zero (their columns of C are never stored; zeros
 // keep stale scratch, NaN or denormal, out of the arithmetic).
-template <int NR, int kStride>  // kStride: stride_w when 1 or 2 (vectorizable copies), else 0
+// kStride: stride_w when 1 or 2 (vectorizable copies), else 0.
+template <int NR, int kStride, PackedOperands kOperands>
 void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, float* packed) {
   const WindowAxis& ah = s.ah;
   const WindowAxis& aw = s.aw;
   const int64_t stride = kStride ? kStride : aw.stride;
   const int64_t col0 = q * NR;
   const int64_t cols = std::min<int64_t>(NR, (s.pixel_rows ? s.plan.m() : s.plan.n()) - col0);
-  auto block_offset = [&](int64_t kb) {
-    return s.pixel_rows ? s.plan.a_block_offset(q, kb) : s.plan.b_block_offset(q, kb);
-  };
   struct Run {
     int64_t dst, src, length;
   };
@@ -190,15 +243,12 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
   for (int r = 0; r < num_runs; ++r) {
     for (int64_t i = 0; i < runs[r].length; ++i) offsets[runs[r].dst + i] = runs[r].src + i * stride;
   }
-  const int64_t kc = s.plan.kernel().kc;
-  int64_t kk = 0;  // the row k, and where it goes in its K block
-  float* dst = packed + block_offset(0);
+  PanelRows<NR, kOperands> rows(s, q, packed);
   for (int64_t c = 0; c < s.channels; ++c) {
     const float* plane = source + c * s.source_h * s.source_w;
     for (int64_t kh = 0; kh < ah.kernel; ++kh) {
-      for (int64_t kw = 0; kw < aw.kernel; ++kw, dst += NR) {
-        if (kk > 0 && kk % kc == 0) dst = packed + block_offset(kk / kc);
-        ++kk;
+      for (int64_t kw = 0; kw < aw.kernel; ++kw) {
+        float* dst = rows.next();
         const float* tap = plane + kh * ah.dilation * s.source_w + kw * aw.dilation;
         if constexpr (NR <= 16) {  // narrow panels (pixel rows): a gather of fixed length
           if (cols == NR) {
@@ -223,21 +273,29 @@ void pack_im2col_panel(const ConvGemmState& s, const float* source, int64_t q, f
       }
     }
   }
+  rows.finish();
 }
 
-template <int NR> PackPanelFn im2col_packer_for_stride(int64_t stride) {
-  return stride == 1 ? pack_im2col_panel<NR, 1> : stride == 2 ? pack_im2col_panel<NR, 2> : pack_im2col_panel<NR, 0>;
+template <int NR, PackedOperands kOperands> PackPanelFn im2col_packer_for_stride(int64_t stride) {
+  return stride == 1   ? pack_im2col_panel<NR, 1, kOperands>
+         : stride == 2 ? pack_im2col_panel<NR, 2, kOperands>
+                       : pack_im2col_panel<NR, 0, kOperands>;
 }
 
-PackPanelFn im2col_packer(int width, int64_t stride) {
+template <PackedOperands kOperands> PackPanelFn im2col_packer_of_width(int width, int64_t stride) {
   switch (width) {
-    case 6: return im2col_packer_for_stride<6>(stride);
-    case 8: return im2col_packer_for_stride<8>(stride);
-    case 12: return im2col_packer_for_stride<12>(stride);
-    case 16: return im2col_packer_for_stride<16>(stride);
-    case 32: return im2col_packer_for_stride<32>(stride);
+    case 6: return im2col_packer_for_stride<6, kOperands>(stride);
+    case 8: return im2col_packer_for_stride<8, kOperands>(stride);
+    case 12: return im2col_packer_for_stride<12, kOperands>(stride);
+    case 16: return im2col_packer_for_stride<16, kOperands>(stride);
+    case 32: return im2col_packer_for_stride<32, kOperands>(stride);
     default: return nullptr;
   }
+}
+
+PackPanelFn im2col_packer(int width, int64_t stride, PackedOperands operands) {
+  return operands == PackedOperands::kF32 ? im2col_packer_of_width<PackedOperands::kF32>(width, stride)
+                                          : im2col_packer_of_width<PackedOperands::kBf16Pairs>(width, stride);
 }
 
 // Y[f][p] = act(C^T[p][f] + R[f][p]) for filters [f0, f1) of one image (pixel rows).
@@ -265,7 +323,8 @@ void run_conv_gemm(const RunContext& ctx) {
   float* padded = transposed + s.transposed_floats;
   const int64_t in_image = s.channels * s.ah.input * s.aw.input;
   const int64_t out_image = plan.m() * plan.n();
-  const PackPanelFn pack_panel = im2col_packer(s.pixel_rows ? plan.kernel().mr : plan.kernel().nr, s.aw.stride);
+  const PackPanelFn pack_panel =
+      im2col_packer(s.pixel_rows ? plan.kernel().mr : plan.kernel().nr, s.aw.stride, plan.kernel().operands);
 
   gemm::SgemmEpilogue ep;
   const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
@@ -329,42 +388,33 @@ void run_conv_gemm(const RunContext& ctx) {
   }
 }
 
-// Kernels per ISA; the 1x1 variant outranks im2col where both apply.
-constexpr int kIm2colPriority = 10;
-constexpr int kPointwisePriority = 20;
+// Kernels per ISA and packed operands; the 1x1 variant outranks im2col where both apply, and
+// bf16 above float32 (its kernels support a node only at Precision::kBf16).
+constexpr int kIm2colPriority = 10, kPointwisePriority = 20, kBf16Bonus = 1;
 
-#define OMNI_CONV_GEMM_KERNELS(suffix, isa)                                                                  \
-  OMNI_REGISTER_KERNEL(conv_1x1_##suffix, {.op = "Conv",                                                     \
-                                           .name = "conv_f32_1x1_gemm_" #suffix,                             \
-                                           .priority = kPointwisePriority,                                   \
-                                           .prepare = prepare_conv_gemm<isa>,                                \
-                                           .run = run_conv_gemm,                                             \
-                                           .supports = supports_pointwise<isa>});                            \
-  OMNI_REGISTER_KERNEL(conv_im2col_##suffix, {.op = "Conv",                                                  \
-                                              .name = "conv_f32_im2col_gemm_" #suffix,                       \
-                                              .priority = kIm2colPriority,                                   \
-                                              .prepare = prepare_conv_gemm<isa>,                             \
-                                              .run = run_conv_gemm,                                          \
-                                              .supports = supports_im2col<isa>});                            \
-  OMNI_REGISTER_KERNEL(fused_conv_1x1_##suffix, {.op = "FusedConv",                                          \
-                                                 .name = "fused_conv_f32_1x1_gemm_" #suffix,                 \
-                                                 .priority = kPointwisePriority,                             \
-                                                 .prepare = prepare_conv_gemm<isa>,                          \
-                                                 .run = run_conv_gemm,                                       \
-                                                 .supports = supports_pointwise<isa>});                      \
-  OMNI_REGISTER_KERNEL(fused_conv_im2col_##suffix, {.op = "FusedConv",                                       \
-                                                    .name = "fused_conv_f32_im2col_gemm_" #suffix,           \
-                                                    .priority = kIm2colPriority,                             \
-                                                    .prepare = prepare_conv_gemm<isa>,                       \
-                                                    .run = run_conv_gemm,                                    \
-                                                    .supports = supports_im2col<isa>})
+#define OMNI_CONV_GEMM_KERNEL(op_type, id, variant, dtype, operands, rank, suffix, isa)          \
+  OMNI_REGISTER_KERNEL(id##_##variant##_##dtype##_##suffix,                                      \
+                       {.op = op_type,                                                           \
+                        .name = #id "_" #dtype "_" #variant "_gemm_" #suffix,                    \
+                        .priority = rank,                                                        \
+                        .prepare = prepare_conv_gemm<isa, operands>,                             \
+                        .run = run_conv_gemm,                                                    \
+                        .supports = supports_##variant<isa, operands>})
+#define OMNI_CONV_GEMM_KERNELS(dtype, operands, bonus, suffix, isa)                                        \
+  OMNI_CONV_GEMM_KERNEL("Conv", conv, 1x1, dtype, operands, kPointwisePriority + bonus, suffix, isa);      \
+  OMNI_CONV_GEMM_KERNEL("Conv", conv, im2col, dtype, operands, kIm2colPriority + bonus, suffix, isa);      \
+  OMNI_CONV_GEMM_KERNEL("FusedConv", fused_conv, 1x1, dtype, operands, kPointwisePriority + bonus, suffix, \
+                        isa);                                                                              \
+  OMNI_CONV_GEMM_KERNEL("FusedConv", fused_conv, im2col, dtype, operands, kIm2colPriority + bonus, suffix, isa)
 
 #if defined(__x86_64__)
-OMNI_CONV_GEMM_KERNELS(avx2, Isa::kAvx2);
-OMNI_CONV_GEMM_KERNELS(avx512, Isa::kAvx512);
+OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, avx2, Isa::kAvx2);
+OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, avx512, Isa::kAvx512);
+OMNI_CONV_GEMM_KERNELS(bf16, PackedOperands::kBf16Pairs, kBf16Bonus, avx2, Isa::kAvx2);
+OMNI_CONV_GEMM_KERNELS(bf16, PackedOperands::kBf16Pairs, kBf16Bonus, avx512, Isa::kAvx512);
 #endif
 #if defined(__aarch64__)
-OMNI_CONV_GEMM_KERNELS(neon, Isa::kNeon);
+OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, neon, Isa::kNeon);
 #endif
 
 }  // namespace

@@ -5,7 +5,6 @@
 #include <cstring>
 #include <new>
 
-#include "omni/kernels/half.h"
 #include "sgemm_microkernels.h"
 
 namespace omni::kernels::gemm {
@@ -107,18 +106,19 @@ namespace {
 // as bf16 pair words, `width` words per step: element kk of line l is
 // base[l * line_stride + kk * k_stride], rounded to nearest even; k = K (an odd K's last pair)
 // and lines from `count` to `width` are zero.
-void pack_bf16_pairs(const float* base, int64_t line_stride, int64_t k_stride, int64_t k, int64_t first_step,
-                     int64_t steps, int64_t count, int64_t width, float* out) {
-  auto bits = [](float x) { return static_cast<uint32_t>(BFloat16::from_float(x).bits); };
+void pack_bf16_pairs(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
+                     int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width, float* out) {
   auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };
   for (int64_t step = 0; step < steps; ++step, out += width) {
     const int64_t k0 = 2 * (first_step + step);
     const float* even = base + k0 * k_stride;
-    if (k0 + 1 < k) {
-      const float* odd = even + k_stride;
-      for (int64_t l = 0; l < count; ++l) put(out + l, bits(even[l * line_stride]) | bits(odd[l * line_stride]) << 16);
+    const float* odd = k0 + 1 < k ? even + k_stride : nullptr;
+    if (odd && line_stride == 1) {  // lines contiguous (a row-major B): the kernel's vector packing
+      kernel.pack_pairs(even, odd, static_cast<size_t>(count), out);
     } else {
-      for (int64_t l = 0; l < count; ++l) put(out + l, bits(even[l * line_stride]));
+      for (int64_t l = 0; l < count; ++l) {
+        put(out + l, bf16_pair_word(even[l * line_stride], odd ? odd[l * line_stride] : 0.0f));
+      }
     }
     std::fill(out + count, out + width, 0.0f);
   }
@@ -143,7 +143,7 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_a + a_block_offset(p, kb);
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
-      pack_bf16_pairs(a.data + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
+      pack_bf16_pairs(*kernel_, a.data + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
       continue;
     }
     if (rows == mr && a.col_stride == 1) {
@@ -184,7 +184,7 @@ void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_b + b_block_offset(q, kb);
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
-      pack_bf16_pairs(b.data + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      pack_bf16_pairs(*kernel_, b.data + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
       continue;
     }
     if (b.col_stride == 1) {  // rows of B are contiguous: copy the panel's part of each

@@ -20,8 +20,11 @@
 // The bf16 GEMM's packed words (32 bits: the bfloat16 pair of one k step, k even in the low
 // half): x86 structs have Words, load_words(p) (kLanes words, p aligned), broadcast_word(p)
 // (the word at p in every lane), and low_bf16(w) / high_bf16(w), the lanes' pairs widened to
-// float32 (exact: a bfloat16 is a float32's top half). Bf16PairsWidened<V> and
-// Avx512Bf16Pairs, at the end, are the bf16 operand policies.
+// float32 (exact: a bfloat16 is a float32's top half), bf16_pairs(even, odd) (the words of the
+// lanes' pairs, each rounded as BFloat16::from_float: to nearest even, a NaN quieted with its
+// payload's top bits) and from_words(w) (the same bits as a Vec). Bf16PairsWidened<V> and
+// Avx512Bf16Pairs, at the end, are the bf16 operand policies; store_bf16_pairs<V> packs two
+// float32 rows of k.
 //
 // Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
 // function compiled with wider ISA flags can be merged into a narrower file by the linker.
@@ -84,6 +87,20 @@ struct Avx2 {
   static Vec high_bf16(Words w) {
     return _mm256_castsi256_ps(_mm256_and_si256(w, _mm256_set1_epi32(static_cast<int>(0xffff0000u))));
   }
+  static Words bf16_bits(Vec v) {  // each lane's bfloat16, in its low half
+    const __m256i x = _mm256_castps_si256(v);
+    const __m256i lowest_kept = _mm256_and_si256(_mm256_srli_epi32(x, 16), _mm256_set1_epi32(1));
+    const __m256i rounded =
+        _mm256_srli_epi32(_mm256_add_epi32(x, _mm256_add_epi32(lowest_kept, _mm256_set1_epi32(0x7fff))), 16);
+    const __m256i nan =
+        _mm256_cmpgt_epi32(_mm256_and_si256(x, _mm256_set1_epi32(0x7fffffff)), _mm256_set1_epi32(0x7f800000));
+    const __m256i quiet = _mm256_or_si256(_mm256_srli_epi32(x, 16), _mm256_set1_epi32(0x40));
+    return _mm256_blendv_epi8(rounded, quiet, nan);
+  }
+  static Words bf16_pairs(Vec even, Vec odd) {
+    return _mm256_or_si256(bf16_bits(even), _mm256_slli_epi32(bf16_bits(odd), 16));
+  }
+  static Vec from_words(Words w) { return _mm256_castsi256_ps(w); }
   static Vec floor(Vec a) { return _mm256_floor_ps(a); }
   static Mask less(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
   static Mask greater(Vec a, Vec b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
@@ -148,6 +165,21 @@ struct Avx512 {
   static Vec high_bf16(Words w) {
     return _mm512_castsi512_ps(_mm512_maskz_and_epi32(kAll, w, _mm512_set1_epi32(static_cast<int>(0xffff0000u))));
   }
+  static Words bf16_bits(Vec v) {  // each lane's bfloat16, in its low half
+    const __m512i x = _mm512_castps_si512(v);
+    const __m512i lowest_kept =
+        _mm512_maskz_and_epi32(kAll, _mm512_maskz_srli_epi32(kAll, x, 16), _mm512_set1_epi32(1));
+    const __m512i sum =
+        _mm512_maskz_add_epi32(kAll, x, _mm512_maskz_add_epi32(kAll, lowest_kept, _mm512_set1_epi32(0x7fff)));
+    const __mmask16 nan = _mm512_cmpgt_epi32_mask(_mm512_maskz_and_epi32(kAll, x, _mm512_set1_epi32(0x7fffffff)),
+                                                  _mm512_set1_epi32(0x7f800000));
+    const __m512i quiet = _mm512_maskz_or_epi32(kAll, _mm512_maskz_srli_epi32(kAll, x, 16), _mm512_set1_epi32(0x40));
+    return _mm512_mask_mov_epi32(_mm512_maskz_srli_epi32(kAll, sum, 16), nan, quiet);
+  }
+  static Words bf16_pairs(Vec even, Vec odd) {
+    return _mm512_maskz_or_epi32(kAll, bf16_bits(even), _mm512_maskz_slli_epi32(kAll, bf16_bits(odd), 16));
+  }
+  static Vec from_words(Words w) { return _mm512_castsi512_ps(w); }
   // Masked or zero-masked forms throughout: GCC 12's plain ones start from an undefined
   // register and warn (-Wmaybe-uninitialized).
   static Vec floor(Vec a) { return _mm512_mask_roundscale_ps(a, kAll, a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC); }
@@ -245,6 +277,21 @@ struct Bf16PairsWidened {
     return V::fma(a.low, b.low, V::fma(a.high, b.high, c));
   }
 };
+#endif
+
+#if defined(__x86_64__)
+// The bf16 GEMM's packing of two float32 rows of k: n words (the pairs (even[i], odd[i])) at out.
+template <class V>
+inline void store_bf16_pairs(const float* even, const float* odd, size_t n, float* out) {
+  size_t i = 0;
+  for (; i + V::kLanes <= n; i += V::kLanes) {
+    V::storeu(out + i, V::from_words(V::bf16_pairs(V::loadu(even + i), V::loadu(odd + i))));
+  }
+  if (i < n) {
+    const auto words = V::bf16_pairs(V::load_partial(even + i, n - i), V::load_partial(odd + i, n - i));
+    V::store_partial(out + i, V::from_words(words), n - i);
+  }
+}
 #endif
 
 #if defined(__AVX512BF16__)

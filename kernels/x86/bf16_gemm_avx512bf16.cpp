@@ -25,6 +25,7 @@ extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512bf16{.name = "bf16_gemm_
                                                              .kc = 512,
                                                              .mc = 240,
                                                              .nc = 256,
-                                                             .run = run_12x32};
+                                                             .run = run_12x32,
+                                                             .pack_pairs = simd::store_bf16_pairs<simd::Avx512>};
 
 }  // namespace omni::kernels::gemm

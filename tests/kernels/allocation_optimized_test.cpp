@@ -58,16 +58,20 @@ graph::Graph network() {
   return g;
 }
 
-long allocations_during_second_run(int threads) {
-  Session s = Session::from_graph(network(), fastest(threads));
-  bool winograd = false;
+long allocations_during_second_run(int threads, kernels::Precision precision = kernels::Precision::kFloat32) {
+  Session s = Session::from_graph(network(), fastest(threads, precision));
+  bool winograd = false, bf16 = false;
   for (const StepInfo& step : s.steps()) {
     if (step.node.find("Reshape") == std::string::npos && step.node.find("Transpose") == std::string::npos) {
       EXPECT_NE(step.kernel, "ref") << step.node;
     }
     winograd |= step.kernel.find("winograd") != std::string::npos;
+    bf16 |= step.kernel.find("bf16") != std::string::npos;
   }
   EXPECT_TRUE(winograd);
+#if defined(__x86_64__)
+  EXPECT_EQ(bf16, precision == kernels::Precision::kBf16);
+#endif
   s.run();
   return count_allocations([&] { s.run(); });
 }
@@ -78,6 +82,8 @@ TEST(OptimizedKernelsAllocation, RunAllocatesNothingAfterTheFirstRun) {
     SCOPED_TRACE(std::string(kernels::isa_name(isa)));
     EXPECT_EQ(allocations_during_second_run(1), 0);
     EXPECT_EQ(allocations_during_second_run(2), 0);
+    EXPECT_EQ(allocations_during_second_run(1, kernels::Precision::kBf16), 0);
+    EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kBf16), 0);
   }
 }
 

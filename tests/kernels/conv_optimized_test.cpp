@@ -1,7 +1,8 @@
 // The packed-GEMM Conv and FusedConv kernels (1x1 and im2col) against the reference kernels
 // on every ISA of this CPU: ResNet18's layer kinds at small sizes, odd channel counts and
 // spatial tails, stride / pad / dilation variants, 1-D convs, batches, bias, residual and
-// ReLU, plus randomized shapes; and the cases that must stay with the reference. Tolerance
+// ReLU, plus randomized shapes; their bf16 forms (Precision::kBf16) on the layer kinds, pixel
+// rows, odd K and random shapes; and the cases that must stay with the reference. Tolerance
 // and determinism checks: optimized_test_util.h.
 #include <gtest/gtest.h>
 
@@ -66,14 +67,40 @@ bool is_1x1(const ConvCase& p) {
   return p.kh == 1 && p.kw == 1 && p.stride_h == 1 && p.stride_w == 1 && unpadded;
 }
 
-void expect_case(const ConvCase& p, uint32_t seed) {
-  SCOPED_TRACE("N" + std::to_string(p.n) + " C" + std::to_string(p.c) + " " + std::to_string(p.h) + "x" +
-               std::to_string(p.w) + " M" + std::to_string(p.m) + " k" + std::to_string(p.kh) + "x" +
-               std::to_string(p.kw) + " s" + std::to_string(p.stride_h) + "," + std::to_string(p.stride_w) + " d" +
-               std::to_string(p.dil_h) + "," + std::to_string(p.dil_w) + (p.bias ? " bias" : "") +
-               (p.residual ? " residual" : "") + (p.relu ? " relu" : "") + (p.one_d ? " 1-D" : ""));
+void expect_case(const ConvCase& p, uint32_t seed, kernels::Precision precision = kernels::Precision::kFloat32) {
+  SCOPED_TRACE(std::string(kernels::precision_name(precision)) + " N" + std::to_string(p.n) + " C" +
+               std::to_string(p.c) + " " + std::to_string(p.h) + "x" + std::to_string(p.w) + " M" +
+               std::to_string(p.m) + " k" + std::to_string(p.kh) + "x" + std::to_string(p.kw) + " s" +
+               std::to_string(p.stride_h) + "," + std::to_string(p.stride_w) + " d" + std::to_string(p.dil_h) + "," +
+               std::to_string(p.dil_w) + (p.bias ? " bias" : "") + (p.residual ? " residual" : "") +
+               (p.relu ? " relu" : "") + (p.one_d ? " 1-D" : ""));
   const int64_t k = p.c * (p.one_d ? 1 : p.kh) * p.kw;
-  expect_matches_reference(make_case(p, seed), k, is_1x1(p) && !p.one_d ? "1x1" : "im2col");
+  const std::string dtype = precision == kernels::Precision::kBf16 ? "bf16_" : "f32_";
+  expect_matches_reference(make_case(p, seed), k, dtype + (is_1x1(p) && !p.one_d ? "1x1" : "im2col"), precision);
+}
+
+ConvCase random_case(std::mt19937& rng) {
+  auto pick = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
+  ConvCase p;
+  p.n = pick(1, 2);
+  p.c = pick(1, 20);
+  p.m = pick(1, 40);
+  p.kh = pick(1, 4);
+  p.kw = pick(1, 4);
+  p.stride_h = pick(1, 3);
+  p.stride_w = pick(1, 3);
+  p.dil_h = pick(1, 2);
+  p.dil_w = pick(1, 2);
+  p.pad_top = pick(0, 2);
+  p.pad_left = pick(0, 2);
+  p.pad_bottom = pick(0, 2);
+  p.pad_right = pick(0, 2);
+  p.h = pick((p.kh - 1) * p.dil_h + 1, 20);
+  p.w = pick((p.kw - 1) * p.dil_w + 1, 20);
+  p.bias = pick(0, 1);
+  p.residual = pick(0, 1);
+  p.relu = pick(0, 1);
+  return p;
 }
 
 TEST(ConvOptimized, ResNetLayerKinds) {
@@ -142,29 +169,32 @@ TEST(ConvOptimized, OneDimensional) {
 
 TEST(ConvOptimized, RandomizedShapes) {
   std::mt19937 rng(42);
-  auto pick = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
-  for (int i = 0; i < 40; ++i) {
-    ConvCase p;
-    p.n = pick(1, 2);
-    p.c = pick(1, 20);
-    p.m = pick(1, 40);
-    p.kh = pick(1, 4);
-    p.kw = pick(1, 4);
-    p.stride_h = pick(1, 3);
-    p.stride_w = pick(1, 3);
-    p.dil_h = pick(1, 2);
-    p.dil_w = pick(1, 2);
-    p.pad_top = pick(0, 2);
-    p.pad_left = pick(0, 2);
-    p.pad_bottom = pick(0, 2);
-    p.pad_right = pick(0, 2);
-    p.h = pick((p.kh - 1) * p.dil_h + 1, 20);
-    p.w = pick((p.kw - 1) * p.dil_w + 1, 20);
-    p.bias = pick(0, 1);
-    p.residual = pick(0, 1);
-    p.relu = pick(0, 1);
-    expect_case(p, 1000 + static_cast<uint32_t>(i) * 10);
-  }
+  for (int i = 0; i < 40; ++i) expect_case(random_case(rng), 1000 + static_cast<uint32_t>(i) * 10);
+}
+
+TEST(ConvOptimized, Bf16) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "bf16 kernels are x86's; elsewhere a bf16 session runs float32 (Session tests)";
+#endif
+  const auto bf16 = kernels::Precision::kBf16;
+  // The stem (K = 147, odd: the last pair's second half is padding), 3x3/2, several K blocks,
+  // 1x1 with a residual, 1x1/2, pixel rows, and an odd K of 27.
+  expect_case({.c = 3, .h = 32, .w = 32, .m = 16, .kh = 7, .kw = 7, .stride_h = 2, .stride_w = 2, .pad_top = 3,
+               .pad_left = 3, .pad_bottom = 3, .pad_right = 3, .relu = true},
+              1, bf16);
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .stride_h = 2, .stride_w = 2, .relu = true}, 4, bf16);
+  expect_case({.c = 64, .h = 6, .w = 6, .m = 16, .residual = true}, 7, bf16);
+  expect_case({.c = 32, .h = 7, .w = 7, .m = 24, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
+               .pad_right = 0, .residual = true, .relu = true},
+              6, bf16);
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
+               .pad_left = 0, .pad_bottom = 0, .pad_right = 0},
+              5, bf16);
+  expect_case({.c = 64, .h = 7, .w = 7, .m = 64, .residual = true, .relu = true}, 31, bf16);
+  expect_case({.n = 2, .c = 64, .h = 14, .w = 14, .m = 64, .stride_h = 2, .stride_w = 2, .residual = true}, 33, bf16);
+  expect_case({.c = 3, .h = 5, .w = 11, .m = 13}, 8, bf16);
+  std::mt19937 rng(43);
+  for (int i = 0; i < 20; ++i) expect_case(random_case(rng), 2000 + static_cast<uint32_t>(i) * 10, bf16);
 }
 
 TEST(ConvOptimized, UnsupportedCasesStayWithTheReference) {

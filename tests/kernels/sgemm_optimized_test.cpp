@@ -9,7 +9,9 @@
 // paired the wrong k, would be far outside it.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -152,6 +154,38 @@ TEST(Sgemm, Bf16RoundsOperandsToNearestEven) {
     float c = 0.0f;
     sgemm(plan, {a, 3, 1}, nullptr, {b, 1, 1}, nullptr, &c, 1, {}, scratch.data(), 1);
     EXPECT_EQ(c, (1.0f + 0x1p-7f) + 1.0f - 3.0f) << uk->name;
+  }
+}
+
+TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
+  // Every bf16 kernel's vector packing against bf16_pair_word (BFloat16::from_float), bit for
+  // bit: ties both ways, values that round up into the next binade and to inf, signed zeros,
+  // denormals, infinities, NaNs with payloads in the low bits only, and random values; at every
+  // length up to three vectors, so whole vectors and every partial tail are used.
+  std::vector<float> specials = {0.0f, -0.0f, 1.0f + 0x1p-8f, 1.0f + 0x1p-8f + 0x1p-7f, 1.0f + 0x1p-8f + 0x1p-9f,
+                                 0x1.fffffep0f, 3.4028235e38f, -3.4028235e38f, 1e-40f, -1e-45f,
+                                 std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+  for (uint32_t bits : {0x7f800001u, 0xff800001u, 0x7fc00000u, 0x7fbfffffu}) {
+    specials.push_back(std::bit_cast<float>(bits));  // NaNs: payload in the low bits only, signalling, quiet
+  }
+  const std::vector<float> random = random_floats(256, 7);
+  std::vector<float> even = specials, odd(specials.rbegin(), specials.rend());
+  even.insert(even.end(), random.begin(), random.begin() + 128);
+  odd.insert(odd.end(), random.begin() + 128, random.end());
+  for (const SgemmMicroKernelInfo* uk : runnable_microkernels()) {
+    if (uk->operands != PackedOperands::kBf16Pairs) continue;
+    ASSERT_NE(uk->pack_pairs, nullptr) << uk->name;
+    for (size_t offset : {size_t{0}, size_t{40}, size_t{90}}) {
+      for (size_t n = 1; n <= 48; ++n) {
+        std::vector<float> out(n + 1, 12345.0f);
+        uk->pack_pairs(even.data() + offset, odd.data() + offset, n, out.data());
+        for (size_t i = 0; i < n; ++i) {
+          ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), bf16_pair_word(even[offset + i], odd[offset + i]))
+              << uk->name << " n " << n << " word " << i << ": " << even[offset + i] << ", " << odd[offset + i];
+        }
+        EXPECT_EQ(out[n], 12345.0f) << uk->name << " wrote past " << n << " words";
+      }
+    }
   }
 }
 

@@ -124,7 +124,7 @@ class SessionTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "isa must be"):
             omni.Session(golden_model("act"), isa="sse")
 
-    def test_bf16_gemm_and_matmul_stay_within_the_accuracy_bound(self):
+    def test_bf16_stays_within_the_accuracy_bound(self):
         bf16 = omni.Session(golden_model("act"), precision="bf16")
         kernels = [kernel for _, kernel in bf16.steps]
         if os.uname().machine == "x86_64":

@@ -125,8 +125,9 @@ struct SessionOptions {
   // variable OMNI_ISA, kernels::set_isa_cap). kReference gives the plain reference kernels'
   // code paths wherever an optimized kernel would be ISA-specific.
   kernels::Isa max_isa = kernels::Isa::kAvx512;
-  // The arithmetic of Gemm and MatMul (omni/kernels/precision.h): kBf16 rounds their operands
-  // to bfloat16 and sums in float32; every other op stays float32.
+  // The arithmetic of Gemm, MatMul and the GEMM convolutions (im2col, 1x1;
+  // omni/kernels/precision.h): kBf16 rounds their operands to bfloat16 and sums in float32;
+  // every other op (Winograd convolutions included) stays float32.
   kernels::Precision precision = kernels::Precision::kFloat32;
   // Below float32: the output heads (the last layers before a graph output, whose rounding
   // reaches the outputs unaveraged; runtime/src/precision_plan.h) stay float32. false puts

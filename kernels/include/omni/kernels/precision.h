@@ -1,4 +1,5 @@
-// The arithmetic a session's GEMM-based kernels (Gemm, MatMul) use.
+// The arithmetic a session's GEMM-based kernels (Gemm, MatMul, and the convolutions that run as
+// one GEMM: im2col and 1x1) use.
 //
 //   kFloat32  float32 operands and sums.
 //   kBf16     operands rounded to bfloat16 (nearest, ties to even) as they are packed, their
@@ -7,7 +8,7 @@
 //             an FMA per instruction; on other x86 CPUs the same products through float32 FMAs
 //             (correct, not faster). Where no bf16 kernel exists (aarch64, the reference
 //             kernels) the node runs in float32.
-// Other ops (convolutions, attention, norms) compute in float32 either way.
+// Other ops (Winograd convolutions, attention, norms) compute in float32 either way.
 #pragma once
 
 #include <optional>

@@ -38,10 +38,12 @@ options:
   --reference            use the reference kernels only (the oracle; slow)
   --isa NAME             the best instruction set the kernels may use: avx512, avx2, neon or
                          reference (default: the CPU's best; OMNI_ISA caps it too)
-  --precision fp32|bf16  the arithmetic of Gemm, MatMul and the im2col/1x1 convolutions
-                         (default fp32); bf16 rounds their operands to bfloat16 and sums in
-                         float32 (AVX512-BF16's vdpbf16ps where the CPU has it); every other
-                         op (Winograd convolutions included) stays float32
+  --precision fp32|bf16  the arithmetic of Gemm, MatMul and the im2col/1x1 convolutions,
+                         for every layer but the output heads (default: each layer's from
+                         the model file, float32 unless omni-convert --precision lowered
+                         it); bf16 rounds their operands to bfloat16 and sums in float32
+                         (AVX512-BF16's vdpbf16ps where the CPU has it); every other op
+                         (Winograd convolutions included) stays float32
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)
@@ -266,10 +268,21 @@ int run(const Options& o) {
   auto quantile = [&](double q) { return times[std::min(times.size() - 1, static_cast<size_t>(q * (times.size() - 1) + 0.5))]; };
 
   const bool dabn_adapt = session.dabn_mode() == omni::DabnMode::kAdapt;
+  // The precision asked for, or without --precision the model's: float32, or the layers its
+  // converter lowered (counted by the kernels that run them).
+  const std::vector<omni::StepInfo> steps = session.steps();
+  const auto bf16_steps = std::count_if(steps.begin(), steps.end(), [](const omni::StepInfo& s) {
+    return s.kernel.find("bf16") != std::string::npos;
+  });
+  const std::string precision = o.session.precision ? std::string(omni::kernels::precision_name(*o.session.precision))
+                                : bf16_steps == 0     ? "fp32"
+                                                      : "mixed";
   nlohmann::json outputs = nlohmann::json::array();
   if (!o.json) {
-    std::printf("model: %s  (%zu steps, %d thread%s, %s)\n", o.model.c_str(), session.steps().size(), o.session.threads,
-                o.session.threads == 1 ? "" : "s", std::string(omni::kernels::precision_name(o.session.precision)).c_str());
+    const std::string described =
+        precision == "mixed" ? "as converted: " + std::to_string(bf16_steps) + " steps bf16" : precision;
+    std::printf("model: %s  (%zu steps, %d thread%s, %s)\n", o.model.c_str(), steps.size(), o.session.threads,
+                o.session.threads == 1 ? "" : "s", described.c_str());
     if (!o.task.empty() || o.dabn) {
       std::printf("task: %s  dabn: %s\n", o.task.empty() ? "(from the inputs)" : o.task.c_str(), dabn_adapt ? "adapt" : "freeze");
     }
@@ -304,7 +317,8 @@ int run(const Options& o) {
         {"model", o.model},
         {"steps", session.steps().size()},
         {"threads", o.session.threads},
-        {"precision", omni::kernels::precision_name(o.session.precision)},
+        {"precision", precision},
+        {"bf16_steps", bf16_steps},
         {"runs", o.runs},
         {"latency_ms", {{"median", quantile(0.5)}, {"min", times.front()}, {"p99", quantile(0.99)}, {"warmup", warmup_ms}}},
         {"arena_bytes", session.arena_bytes()},

@@ -32,7 +32,7 @@ def main(argv=None):
     except ImportError:
         ap.error("the omni package is not importable: PYTHONPATH=build/python (built by the omni_python target)")
 
-    reference = omni.Session(args.model, threads=args.threads)
+    reference = omni.Session(args.model, threads=args.threads, precision="fp32")
     lowered = omni.Session(args.model, threads=args.threads, precision=args.precision)
     rng = np.random.default_rng(args.seed)
     float_inputs = [i for i in reference.inputs if np.issubdtype(np.dtype(i.dtype), np.floating)]

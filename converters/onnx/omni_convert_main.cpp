@@ -11,6 +11,7 @@
 #include "omni/graph/model_file.h"
 #include "omni/onnx_import/convert.h"
 #include "omni/onnx_import/optimize.h"
+#include "omni/onnx_import/precision.h"
 
 namespace {
 
@@ -27,6 +28,17 @@ Options:
                                  with dynamic dims (e.g. --input-shape images=1,3,224,224;
                                  "NAME=" is a scalar); repeat for several inputs
   --no-optimize                  write the converted graph without running the graph passes
+  --precision fp32|bf16|auto     the arithmetic of the layers (Gemm, MatMul, Conv), stored per
+                                 layer in the model file (a session runs it unless told a
+                                 precision): fp32 (default); bf16 for every layer but the
+                                 output heads; auto for the layers that bf16 speeds up most on
+                                 this machine, as many as keep every output within 1e-2 x
+                                 max(1, max |float32 output|) of float32 on the calibration
+                                 inputs. Below fp32 the accuracy against float32 is printed.
+                                 (fp16 and int8 are not available yet.)
+  --calibrate NAME=FILE.npy      calibration values of graph input NAME: one input's shape, or
+                                 N of them stacked [N, ...]; repeat for each input (the same N).
+                                 Default: 4 inputs of standard normal values (seed 0)
   --report                       print the ONNX model's producer, opset and graph name, the
                                  op counts and constant bytes before and after the passes
                                  (beside the ONNX initializers' bytes), the passes that
@@ -50,6 +62,8 @@ struct Args {
   std::string output;
   bool optimize = true;
   bool report = false;
+  omni::onnx_import::PrecisionMode precision = omni::onnx_import::PrecisionMode::kFp32;
+  std::map<std::string, std::string> calibrate;  // input name -> .npy
   omni::onnx_import::ConvertOptions options;
 };
 
@@ -79,6 +93,26 @@ void add_input_shape(Args& args, const std::string& value) {
   args.options.input_shapes[name] = parse_dims(std::string_view(value).substr(eq + 1), value);
 }
 
+void set_precision(Args& args, const std::string& value) {
+  const auto mode = omni::onnx_import::parse_precision_mode(value);
+  if (!mode) {
+    throw UsageError{value == "fp16" || value == "int8"
+                         ? "--precision " + value + " is not available yet (fp32, bf16 or auto)"
+                         : "--precision takes fp32, bf16 or auto, got '" + value + "'"};
+  }
+  args.precision = *mode;
+}
+
+void add_calibration(Args& args, const std::string& value) {
+  const size_t eq = value.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
+    throw UsageError{"--calibrate wants NAME=FILE.npy, got '" + value + "'"};
+  }
+  if (!args.calibrate.emplace(value.substr(0, eq), value.substr(eq + 1)).second) {
+    throw UsageError{"--calibrate " + value.substr(0, eq) + " is given twice"};
+  }
+}
+
 // Returns nullopt for --help.
 std::optional<Args> parse_args(int argc, char** argv) {
   Args args;
@@ -101,6 +135,14 @@ std::optional<Args> parse_args(int argc, char** argv) {
       add_input_shape(args, value(arg));
     } else if (arg.starts_with("--input-shape=")) {
       add_input_shape(args, arg.substr(14));
+    } else if (arg == "--precision") {
+      set_precision(args, value(arg));
+    } else if (arg.starts_with("--precision=")) {
+      set_precision(args, arg.substr(12));
+    } else if (arg == "--calibrate") {
+      add_calibration(args, value(arg));
+    } else if (arg.starts_with("--calibrate=")) {
+      add_calibration(args, arg.substr(12));
     } else if (arg == "--no-optimize") {
       args.optimize = false;
     } else if (arg == "--report") {
@@ -116,6 +158,9 @@ std::optional<Args> parse_args(int argc, char** argv) {
   }
   args.input = positional[0];
   if (args.output.empty()) throw UsageError{"no output file given (-o OUT.omni)"};
+  if (!args.calibrate.empty() && args.precision == omni::onnx_import::PrecisionMode::kFp32) {
+    throw UsageError{"--calibrate is for a lower --precision (bf16 or auto)"};
+  }
   return args;
 }
 
@@ -172,7 +217,16 @@ int convert(const Args& args) {
   const std::string before = op_counts(graph) + "; " + constant_bytes(graph);
   std::vector<std::string> fired;
   if (args.optimize) fired = omni::onnx_import::optimize(graph);
+  std::string precision_report;
+  if (args.precision != omni::onnx_import::PrecisionMode::kFp32) {
+    const auto samples = omni::onnx_import::calibration_samples(graph, args.calibrate);
+    const auto report = omni::onnx_import::choose_precision(graph, args.precision, samples, [](const std::string& m) {
+      std::fprintf(stderr, "omni-convert: precision: %s\n", m.c_str());
+    });
+    precision_report = omni::onnx_import::describe(report, samples.size(), !args.calibrate.empty());
+  }
   omni::graph::write_model_file(graph, args.output);
+  std::fputs(precision_report.c_str(), stdout);
 
   if (args.report) {
     int64_t opset = 0;

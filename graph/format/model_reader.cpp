@@ -65,6 +65,10 @@ class Reader {
             n.attrs.emplace(a->name()->str(), read_attribute(*a, n.label()));
           }
         }
+        n.precision = static_cast<DType>(fn.precision());
+        check(n.precision == DType::kFloat32 || n.precision == DType::kBFloat16,
+              n.label() + ": precision " + std::to_string(static_cast<int>(fn.precision())) +
+                  " is not one a node may have (float32 or bfloat16)");
         g.nodes.push_back(std::move(n));
       }
     }

@@ -103,7 +103,8 @@ std::vector<std::byte> serialize_model(const Graph& graph) {
     std::vector<flatbuffers::Offset<fb::Attribute>> attrs;
     for (const auto& [key, value] : n.attrs) attrs.push_back(write_attribute(b, key, value, data));
     nodes.push_back(fb::CreateNode(b, b.CreateString(n.op), b.CreateString(n.name), b.CreateVector(n.inputs),
-                                   b.CreateVector(n.outputs), b.CreateVector(attrs)));
+                                   b.CreateVector(n.outputs), b.CreateVector(attrs),
+                                   static_cast<fb::DType>(n.precision)));
   }
   auto fb_graph = fb::CreateGraph(b, b.CreateVector(values), b.CreateVector(nodes), b.CreateVector(graph.inputs),
                                   b.CreateVector(graph.outputs));

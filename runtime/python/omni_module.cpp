@@ -212,9 +212,10 @@ PYBIND11_MODULE(_omni, m) {
   py::class_<PySession>(m, "Session", R"(A loaded model (omni::Session).
 
 Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, isa=None)
-  precision: None or "fp32" (the default), or "bf16": Gemm, MatMul and the GEMM convolutions
-    (im2col, 1x1) multiply operands rounded to bfloat16 and sum in float32; every other op
-    (Winograd convolutions included) stays float32.
+  precision: None (the default: each layer's from the model file, float32 unless
+    omni-convert --precision lowered it), "fp32", or "bf16": Gemm, MatMul and the GEMM
+    convolutions (im2col, 1x1) but the output heads multiply operands rounded to bfloat16 and
+    sum in float32; every other op (Winograd convolutions included) stays float32.
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.
   isa: the best instruction set the kernels may use ("avx512", "avx2", "neon",

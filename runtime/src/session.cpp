@@ -28,6 +28,7 @@ struct Step {
   std::vector<kernels::TensorRef> outputs;
   size_t scratch_offset = 0;
   std::string label;
+  size_t node = 0;    // its index in graph.nodes
   bool view = false;  // output 0 is input 0's buffer (Kernel::output_is_input0): nothing to run
 };
 
@@ -108,6 +109,7 @@ void Session::Impl::plan(const SessionOptions& options) {
     step.kernel = kernel;
     step.state = kernel->prepare(ctx);
     step.label = node.label();
+    step.node = order[k];
     // Graph outputs keep buffers of their own: the caller may write the next inputs, or
     // write into an output, while still reading the others.
     const bool is_graph_output =
@@ -387,7 +389,7 @@ const graph::Metadata& Session::metadata() const { return impl_->graph.metadata;
 std::vector<StepInfo> Session::steps() const {
   std::vector<StepInfo> out;
   for (const Step& s : impl_->steps) {
-    out.push_back({s.label, std::string(s.kernel->name) + (s.view ? " (a view of its input: no copy)" : "")});
+    out.push_back({s.label, std::string(s.kernel->name) + (s.view ? " (a view of its input: no copy)" : ""), s.node});
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "omni/graph/model_file.h"
+#include "omni/npy.h"
 #include "onnx_builder.h"
 
 namespace omni::testing {
@@ -63,6 +64,27 @@ class OnnxCli : public ::testing::Test {
     m.node("Relu", {"x"}, {"y"}, "relu");
     m.output("y");
     return m;
+  }
+
+  // x [1, 2] -> Gemm (body) -> Relu -> Gemm (head) -> y, every weight 1: y = 2 (x0 + x1).
+  static OnnxModel two_layers() {
+    OnnxModel m(13, "two_layers");
+    m.input("x", TensorProto::FLOAT, {1, 2});
+    set_floats(m.initializer("w1"), {2, 2}, {1, 1, 1, 1});
+    set_floats(m.initializer("w2"), {2, 1}, {1, 1});
+    m.node("Gemm", {"x", "w1"}, {"h"}, "body");
+    m.node("Relu", {"h"}, {"r"}, "relu");
+    m.node("Gemm", {"r", "w2"}, {"y"}, "head");
+    m.output("y");
+    return m;
+  }
+
+  // The precision of each node named `name` in a written model.
+  static std::string precision_of(const graph::Graph& g, const std::string& name) {
+    for (const graph::Node& n : g.nodes) {
+      if (n.name == name) return std::string(dtype_name(n.precision));
+    }
+    return "(no node " + name + ")";
   }
 
   fs::path dir_;
@@ -146,6 +168,77 @@ TEST_F(OnnxCli, AFailedConversionLeavesAnExistingOutputAlone) {
   EXPECT_EQ(read(out), "previous");
 }
 
+TEST_F(OnnxCli, PrecisionBf16StoresTheLayersBelowTheHeadAndReportsTheirAccuracy) {
+  const fs::path in = write_model("two.onnx", two_layers()), out = dir_ / "two.omni";
+  const Result r = convert(in.string() + " -o " + out.string() + " --precision bf16");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("precision: bf16: 1 of 2 layers in bf16 (float32: 1 output head)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("on 4 random inputs (standard normal, seed 0)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("output y: max |error| "), std::string::npos) << r.out;
+  const graph::Graph g = graph::read_model_file(out.string());
+  EXPECT_EQ(precision_of(g, "body"), "bfloat16");
+  EXPECT_EQ(precision_of(g, "head"), "float32");
+}
+
+TEST_F(OnnxCli, PrecisionAutoKeepsALayerThatBf16WouldPushOverTheBound) {
+  // x = [257, -256]: bfloat16 has 8 significant bits, so 257 rounds to 256 (a tie, to even) and
+  // the body's sums 257 - 256 = 1 become 0: y = 0 instead of 2, far over the bound (0.02).
+  const fs::path in = write_model("two.onnx", two_layers());
+  const std::string x = (dir_ / "x.npy").string();
+  const std::vector<float> values = {257.0f, -256.0f};
+  write_npy(x, DType::kFloat32, {1, 2}, values.data());
+  Result r = convert(in.string() + " -o " + (dir_ / "bf16.omni").string() + " --precision bf16 --calibrate x=" + x);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("on 1 calibration inputs (--calibrate)"), std::string::npos) << r.out;
+#if defined(__x86_64__)  // where bf16 kernels run (elsewhere a bf16 layer runs float32: no error)
+  EXPECT_NE(r.out.find("output y: max |error| 2, mean 2 against float32 (bound 0.02: OVER)"), std::string::npos)
+      << r.out;
+#endif
+  const fs::path out = dir_ / "auto.omni";
+  r = convert(in.string() + " -o " + out.string() + " --precision auto --calibrate x=" + x);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("precision: auto: 0 of 2 layers in bf16"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("output y: max |error| 0, mean 0 against float32 (bound 0.02: within)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.err.find("omni-convert: precision: "), std::string::npos) << r.err;  // progress
+  EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "body"), "float32");
+}
+
+TEST_F(OnnxCli, PrecisionAutoTakesWhatStaysWithinTheBound) {
+  // Small values in [0, 1): bf16's rounding moves y by far less than the bound. Whether a
+  // layer is chosen depends on this machine's timing; the chosen model is within the bound.
+  const fs::path in = write_model("two.onnx", two_layers()), out = dir_ / "auto.omni";
+  const Result r = convert(in.string() + " -o " + out.string() + " --precision auto");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("precision: auto: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(": within)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("OVER"), std::string::npos) << r.out;
+  EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "head"), "float32");
+}
+
+TEST_F(OnnxCli, PrecisionErrorsNameWhatIsWrong) {
+  const std::string in = write_model("two.onnx", two_layers()).string(), out = (dir_ / "p.omni").string();
+  Result r = convert(in + " -o " + out + " --precision int8");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--precision int8 is not available yet"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --precision double");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--precision takes fp32, bf16 or auto, got 'double'"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --calibrate x=a.npy");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--calibrate is for a lower --precision"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --precision bf16 --calibrate images=a.npy");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("the model has no input 'images' (its inputs: x)"), std::string::npos) << r.err;
+  const std::string wrong = (dir_ / "wrong.npy").string();
+  const std::vector<float> three = {1, 2, 3};
+  write_npy(wrong, DType::kFloat32, {1, 3}, three.data());
+  r = convert(in + " -o " + out + " --precision auto --calibrate x=" + wrong);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("shape [1, 3] is neither the input's [1, 2] nor N of them"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST_F(OnnxCli, UsageErrorsExitTwo) {
   const std::string in = write_model("good.onnx", relu_model()).string();
   for (const std::string& args : {std::string(""), in, in + " -o", in + " -o x.omni --frobnicate",
@@ -161,7 +254,8 @@ TEST_F(OnnxCli, UsageErrorsExitTwo) {
 TEST_F(OnnxCli, HelpDocumentsEveryFlag) {
   const Result r = convert("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* flag : {"-o, --output", "--input-shape", "--no-optimize", "--report", "--help", "Exit status"}) {
+  for (const char* flag : {"-o, --output", "--input-shape", "--no-optimize", "--precision fp32|bf16|auto",
+                           "--calibrate NAME=FILE.npy", "--report", "--help", "Exit status"}) {
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   }
 }

@@ -71,7 +71,8 @@ std::string error_of(const std::vector<std::byte>& bytes) {
 }
 
 TEST(ModelFile, RoundTripsValuesAttributesAndMetadata) {
-  const Graph g = sample_graph();
+  Graph g = sample_graph();
+  g.nodes[0].precision = DType::kBFloat16;
   const Graph r = parse_bytes(serialize_model(g));
   ASSERT_EQ(r.values.size(), g.values.size());
   for (size_t i = 0; i < g.values.size(); ++i) {
@@ -90,6 +91,8 @@ TEST(ModelFile, RoundTripsValuesAttributesAndMetadata) {
   EXPECT_EQ(r.nodes[0].name, "attrs");
   EXPECT_EQ(r.nodes[0].inputs, g.nodes[0].inputs);
   EXPECT_EQ(r.nodes[0].outputs, g.nodes[0].outputs);
+  EXPECT_EQ(r.nodes[0].precision, DType::kBFloat16);
+  EXPECT_EQ(r.nodes[1].precision, DType::kFloat32);  // the default, not written
   EXPECT_EQ(r.nodes[0].attr_int("i", 0), -42);
   EXPECT_EQ(r.nodes[0].attr_float("f", 0), 0.25f);
   EXPECT_EQ(r.nodes[0].attr_string("s", ""), "same");
@@ -214,6 +217,13 @@ struct Craft {
     return file;
   }
 };
+
+TEST(ModelLoader, RejectsANodePrecisionNoKernelHas) {
+  Graph g = sample_graph();
+  g.nodes[1].precision = DType::kInt8;
+  EXPECT_NE(error_of(serialize_model(g)).find("Relu 'relu': precision 4 is not one a node may have"), std::string::npos)
+      << error_of(serialize_model(g));
+}
 
 TEST(ModelLoader, AcceptsAWellCraftedFile) {
   const Graph g = parse_bytes(Craft{}.bytes());

@@ -28,7 +28,8 @@ class PrecisionAccuracy(unittest.TestCase):
         self.assertEqual(result["trials"], 3)
         self.assertEqual(set(result["outputs"]), {o.name for o in omni.Session(golden_model("act")).outputs})
         # The same largest error, measured here on the same draws.
-        fp32, bf16 = omni.Session(golden_model("act")), omni.Session(golden_model("act"), precision="bf16")
+        fp32 = omni.Session(golden_model("act"), precision="fp32")
+        bf16 = omni.Session(golden_model("act"), precision="bf16")
         rng = np.random.default_rng(5)
         largest = 0.0
         float_inputs = [i for i in fp32.inputs if np.issubdtype(np.dtype(i.dtype), np.floating)]

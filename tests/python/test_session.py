@@ -135,6 +135,29 @@ class SessionTest(unittest.TestCase):
         bound = 1e-2 * max(1.0, float(np.abs(reference).max()))
         self.assertLessEqual(float(np.abs(actions - reference).max()), bound)
 
+    def test_a_model_converted_to_bf16_runs_so_unless_told_otherwise(self):
+        work = scratch_dir(self)
+        path = os.path.join(work, "act_bf16.omni")
+        converted = subprocess.run(
+            [os.path.join(BIN, "omni-convert"), os.path.join(GOLDEN, "act.onnx"), "-o", path, "--precision", "bf16",
+             "--calibrate", "images=" + os.path.join(GOLDEN, "images.npy"),
+             "--calibrate", "qpos=" + os.path.join(GOLDEN, "qpos.npy")],
+            capture_output=True, text=True, check=True)
+        self.assertIn("on 1 calibration inputs (--calibrate)", converted.stdout)
+        self.assertIn("output actions: max |error| ", converted.stdout)
+        x86 = os.uname().machine == "x86_64"
+        as_converted = omni.Session(path)
+        self.assertEqual(any("bf16" in kernel for _, kernel in as_converted.steps), x86)
+        self.assertFalse(any("bf16" in kernel for _, kernel in omni.Session(path, precision="fp32").steps))
+        reference = self.session.run(self.feeds)["actions"]
+        actions = as_converted.run(self.feeds)["actions"]
+        self.assertLessEqual(float(np.abs(actions - reference).max()), 1e-2 * max(1.0, float(np.abs(reference).max())))
+        run = subprocess.run([os.path.join(BIN, "omni-run"), path, "--random-inputs", "--runs", "1", "--json"],
+                             capture_output=True, text=True, check=True)
+        result = json.loads(run.stdout.strip().splitlines()[-1])
+        self.assertEqual(result["precision"], "mixed" if x86 else "fp32")
+        self.assertEqual(result["bf16_steps"] > 0, x86)
+
     def test_runtime_errors_carry_the_runtime_message(self):
         with self.assertRaisesRegex(omni.Error, "task_a"):
             self.session.set_task("task_c")

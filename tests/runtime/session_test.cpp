@@ -201,9 +201,8 @@ TEST(Session, MaxIsaCapsTheKernelsOfThisSessionOnly) {
   }
 }
 
-// x -> Gemm -> Relu -> Gemm -> Reshape -> y: at bf16 the first Gemm multiplies in bf16, the
-// second (the output head: nothing but a Reshape after it) stays float32.
-TEST(Session, Bf16PrecisionKeepsTheOutputHeadInFloat32) {
+// x -> Gemm -> Relu -> Gemm -> Reshape -> y.
+Graph two_gemms() {
   Graph g;
   const ValueId x = g.add_input("x", DType::kFloat32, {8, 64});
   const auto w1 = testing::random_floats(64 * 32, 1), w2 = testing::random_floats(32 * 16, 2);
@@ -217,19 +216,45 @@ TEST(Session, Bf16PrecisionKeepsTheOutputHeadInFloat32) {
   const std::vector<int64_t> shape = {16, 8};
   g.add_node("Reshape", {head, g.add_constant<int64_t>("shape", {2}, shape)}, {y});
   g.outputs = {y};
+  return g;
+}
+
+bool uses_bf16(const Session& s, size_t step) { return s.steps().at(step).kernel.find("bf16") != std::string::npos; }
+
+// At bf16 the first Gemm multiplies in bf16, the second (the output head: nothing but a
+// Reshape after it) stays float32.
+TEST(Session, Bf16PrecisionKeepsTheOutputHeadInFloat32) {
+  const Graph g = two_gemms();
   SessionOptions bf16, bf16_heads;
   bf16.precision = bf16_heads.precision = kernels::Precision::kBf16;
   bf16_heads.float32_heads = false;
   const bool x86 = kernels::active_isa() >= kernels::Isa::kAvx2;  // where bf16 kernels exist
-  auto uses_bf16 = [](const Session& s, size_t step) {
-    return s.steps().at(step).kernel.find("bf16") != std::string::npos;
-  };
   const Session plain = Session::from_graph(g), at_bf16 = Session::from_graph(g, bf16),
                 everything = Session::from_graph(g, bf16_heads);
   EXPECT_FALSE(uses_bf16(plain, 0) || uses_bf16(plain, 2));
   EXPECT_EQ(uses_bf16(at_bf16, 0), x86) << at_bf16.steps()[0].kernel;
   EXPECT_FALSE(uses_bf16(at_bf16, 2)) << at_bf16.steps()[2].kernel;
   EXPECT_EQ(uses_bf16(everything, 2), x86) << everything.steps()[2].kernel;
+}
+
+// Without SessionOptions::precision each node runs at its own (the model file's); with it,
+// the option decides for every node.
+TEST(Session, NodesKeepTheirOwnPrecisionUnlessTheOptionsSetOne) {
+  Graph g = two_gemms();
+  g.nodes[2].precision = DType::kBFloat16;  // the head, as a converter may choose
+  const bool x86 = kernels::active_isa() >= kernels::Isa::kAvx2;
+  const Session own = Session::from_graph(g);
+  EXPECT_FALSE(uses_bf16(own, 0)) << own.steps()[0].kernel;
+  EXPECT_EQ(uses_bf16(own, 2), x86) << own.steps()[2].kernel;
+  EXPECT_EQ(own.steps()[2].node_index, 2u);
+  SessionOptions fp32;
+  fp32.precision = kernels::Precision::kFloat32;
+  EXPECT_FALSE(uses_bf16(Session::from_graph(g, fp32), 2));
+  SessionOptions bf16;
+  bf16.precision = kernels::Precision::kBf16;
+  const Session all = Session::from_graph(g, bf16);
+  EXPECT_EQ(uses_bf16(all, 0), x86);
+  EXPECT_FALSE(uses_bf16(all, 2));  // a head, at an explicit precision
 }
 
 TEST(Session, RunTimedTimesEveryStepAndComputesWhatRunDoes) {

@@ -37,6 +37,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -127,11 +128,13 @@ struct SessionOptions {
   kernels::Isa max_isa = kernels::Isa::kAvx512;
   // The arithmetic of Gemm, MatMul and the GEMM convolutions (im2col, 1x1;
   // omni/kernels/precision.h): kBf16 rounds their operands to bfloat16 and sums in float32;
-  // every other op (Winograd convolutions included) stays float32.
-  kernels::Precision precision = kernels::Precision::kFloat32;
-  // Below float32: the output heads (the last layers before a graph output, whose rounding
-  // reaches the outputs unaveraged; runtime/src/precision_plan.h) stay float32. false puts
-  // them at `precision` too.
+  // every other op (Winograd convolutions included) stays float32. Unset: each layer at the
+  // precision the model file gives it (omni-convert --precision; float32 unless chosen lower).
+  // Set: every layer at this one.
+  std::optional<kernels::Precision> precision;
+  // With `precision` set below float32: the output heads (the last layers before a graph
+  // output, whose rounding reaches the outputs unaveraged; runtime/src/precision_plan.h) stay
+  // float32. false puts them at `precision` too.
   bool float32_heads = true;
 };
 
@@ -139,6 +142,7 @@ struct SessionOptions {
 struct StepInfo {
   std::string node;    // "Conv 'conv1'"
   std::string kernel;  // the kernel chosen for it
+  size_t node_index = 0;  // the node's index in the session's graph (graph::Graph::nodes)
 };
 
 class Session {

@@ -37,6 +37,11 @@ struct Node {
   std::vector<ValueId> inputs;
   std::vector<ValueId> outputs;
   Attributes attrs;
+  // The arithmetic the converter chose for a layer (omni-convert --precision): kFloat32, or
+  // kBFloat16 for operands rounded to bfloat16 and sums in float32. A session runs it so
+  // unless SessionOptions::precision overrides; a node without a kernel of that precision
+  // runs in float32.
+  DType precision = DType::kFloat32;
 
   bool has_input(size_t i) const { return i < inputs.size() && inputs[i] != kNoValue; }
   const AttrValue* find_attr(std::string_view key) const;

@@ -1,0 +1,74 @@
+// omni-convert --precision: which layers of a converted graph compute below float32, stored
+// per node in the model file (graph::Node::precision), and how accurate that choice is.
+//
+//   fp32  every node float32 (the default).
+//   bf16  every layer with bf16 kernels (Gemm, MatMul, Conv, FusedConv) in bf16 but the output
+//         heads (omni/graph/output_heads.h).
+//   auto  of those layers, the ones that save the most time, as many as keep every output
+//         within the accuracy bound on the calibration inputs: layers ordered by the time
+//         bf16 saves them on this machine (each step timed at float32 and at bf16, layers
+//         that save nothing dropped), then the longest prefix of that order whose outputs
+//         stay within the bound, found by bisection and measured, so the bound holds for the
+//         layers chosen on those inputs.
+//
+// The accuracy bound (issue 14): every output element within 1e-2 x max(1, max |float32
+// output|) of the float32 session's, the maximum over every calibration input. Errors are
+// measured by running the graph through the runtime, at float32 and as chosen, on the same
+// inputs.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "omni/graph/graph.h"
+
+namespace omni::onnx_import {
+
+enum class PrecisionMode { kFp32, kBf16, kAuto };
+
+// "fp32", "bf16", "auto"; nullopt for anything else.
+std::optional<PrecisionMode> parse_precision_mode(std::string_view name);
+
+// One input of the graph per calibration sample: the raw bytes of each named graph input
+// (its dtype and shape); inputs not named keep zeros.
+using CalibrationSample = std::map<std::string, std::vector<unsigned char>>;
+
+// The samples from `files` (input name -> .npy file): an array of the input's dtype and
+// shape is one sample, one with an extra leading dimension N is N samples; every named input
+// must give the same number. Without files, `random_samples` samples of standard normal
+// values in every float32 input (seeded, so a conversion is reproducible).
+std::vector<CalibrationSample> calibration_samples(const graph::Graph& graph,
+                                                   const std::map<std::string, std::string>& files,
+                                                   int random_samples = 4);
+
+struct OutputError {
+  std::string name;
+  double max_abs_error = 0.0, mean_abs_error = 0.0;
+  double bound = 0.0;  // 1e-2 x max(1, max |float32 output|)
+};
+
+struct PrecisionReport {
+  PrecisionMode mode = PrecisionMode::kFp32;
+  int layers = 0;         // layers with a lower-precision form (heads included)
+  int heads = 0;          // of them, output heads (always float32)
+  int bf16_layers = 0;    // chosen
+  int no_gain = 0;        // auto: bf16 saved no time here
+  int over_bound = 0;     // auto: left float32 to keep within the bound
+  double fp32_ms = 0.0, chosen_ms = 0.0;  // one thread, median over the samples
+  std::vector<OutputError> outputs;
+  bool within_bound() const;
+};
+
+// Sets graph.nodes[i].precision for `mode` and measures the result against float32 on the
+// samples (which must not be empty). The graph must be shape-inferred and valid (after the
+// passes). `progress`, if given, is told each step of a long choice.
+PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
+                                 void (*progress)(const std::string& message) = nullptr);
+
+// The report as lines for omni-convert's output.
+std::string describe(const PrecisionReport& report, size_t samples, bool calibrated);
+
+}  // namespace omni::onnx_import

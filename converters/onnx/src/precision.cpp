@@ -1,0 +1,278 @@
+#include "omni/onnx_import/precision.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "omni/error.h"
+#include "omni/graph/output_heads.h"
+#include "omni/npy.h"
+#include "omni/omni.h"
+
+namespace omni::onnx_import {
+
+std::optional<PrecisionMode> parse_precision_mode(std::string_view name) {
+  if (name == "fp32") return PrecisionMode::kFp32;
+  if (name == "bf16") return PrecisionMode::kBf16;
+  if (name == "auto") return PrecisionMode::kAuto;
+  return std::nullopt;
+}
+
+namespace {
+
+std::string_view mode_name(PrecisionMode mode) {
+  return mode == PrecisionMode::kBf16 ? "bf16" : mode == PrecisionMode::kAuto ? "auto" : "fp32";
+}
+
+std::string shape_text(std::span<const int64_t> shape) {
+  std::string s = "[";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+// Every graph output of one run, as float64 (non-float outputs are not compared).
+using Outputs = std::vector<std::vector<double>>;
+
+struct Runner {
+  graph::Graph graph;  // a copy whose node precisions the choice sets
+  const std::vector<CalibrationSample>& samples;
+
+  // What a session of the graph at one precision computed and how long it took.
+  struct Result {
+    std::vector<Outputs> outputs;       // per sample
+    std::vector<double> step_ms;        // per node: its step's time, summed over the runs
+    std::vector<std::string> kernels;   // per node: the kernel that ran it
+    double median_ms = 0.0;             // of whole runs
+  };
+
+  // Runs the samples through a session of the graph at `precision` (unset: the nodes' own),
+  // one thread, at least kTimedRuns runs (the samples in turn).
+  Result run(std::optional<kernels::Precision> precision) const {
+    constexpr size_t kTimedRuns = 3;
+    SessionOptions options;
+    options.precision = precision;
+    Session session = Session::from_graph(graph, options);
+    const std::vector<StepInfo> steps = session.steps();
+    Result result{.step_ms = std::vector<double>(graph.nodes.size(), 0.0),
+                  .kernels = std::vector<std::string>(graph.nodes.size())};
+    for (const StepInfo& step : steps) result.kernels[step.node_index] = step.kernel;
+    std::vector<double> seconds(steps.size()), totals;
+    for (size_t r = 0; r < std::max(kTimedRuns, samples.size()); ++r) {
+      const CalibrationSample& sample = samples[r % samples.size()];
+      for (const auto& [name, bytes] : sample) std::memcpy(session.input(name).data(), bytes.data(), bytes.size());
+      session.run_timed(seconds);
+      double total = 0.0;
+      for (size_t k = 0; k < seconds.size(); ++k) {
+        total += seconds[k] * 1e3;
+        result.step_ms[steps[k].node_index] += seconds[k] * 1e3;
+      }
+      totals.push_back(total);
+      if (r >= samples.size()) continue;
+      Outputs outputs;
+      for (size_t i = 0; i < session.num_outputs(); ++i) {
+        const TensorView t = session.output(i);
+        std::vector<double> values;
+        if (t.dtype() == DType::kFloat32) {
+          for (float v : t.values<const float>()) values.push_back(v);
+        }
+        outputs.push_back(std::move(values));
+      }
+      result.outputs.push_back(std::move(outputs));
+    }
+    std::sort(totals.begin(), totals.end());
+    result.median_ms = totals[totals.size() / 2];
+    return result;
+  }
+};
+
+std::vector<OutputError> compare(const graph::Graph& graph, const std::vector<Outputs>& want,
+                                 const std::vector<Outputs>& got) {
+  std::vector<OutputError> errors;
+  for (size_t i = 0; i < graph.outputs.size(); ++i) {
+    OutputError e{.name = graph.value(graph.outputs[i]).name};
+    double largest = 0.0, sum = 0.0;
+    size_t count = 0;
+    for (size_t s = 0; s < want.size(); ++s) {
+      for (size_t j = 0; j < want[s][i].size(); ++j) {
+        const double d = std::fabs(want[s][i][j] - got[s][i][j]);
+        e.max_abs_error = std::max(e.max_abs_error, std::isnan(d) ? INFINITY : d);
+        sum += d;
+        ++count;
+        largest = std::max(largest, std::fabs(want[s][i][j]));
+      }
+    }
+    if (count == 0) continue;  // not a float output
+    e.mean_abs_error = sum / static_cast<double>(count);
+    e.bound = 1e-2 * std::max(1.0, largest);
+    errors.push_back(e);
+  }
+  return errors;
+}
+
+bool within(const std::vector<OutputError>& errors) {
+  return std::all_of(errors.begin(), errors.end(), [](const OutputError& e) { return e.max_abs_error <= e.bound; });
+}
+
+}  // namespace
+
+bool PrecisionReport::within_bound() const { return within(outputs); }
+
+std::vector<CalibrationSample> calibration_samples(const graph::Graph& graph,
+                                                   const std::map<std::string, std::string>& files,
+                                                   int random_samples) {
+  auto find_input = [&](const std::string& name) -> const graph::Value& {
+    std::string known;
+    for (graph::ValueId id : graph.inputs) {
+      if (graph.value(id).name == name) return graph.value(id);
+      known += (known.empty() ? "" : ", ") + graph.value(id).name;
+    }
+    throw Error("--calibrate " + name + ": the model has no input '" + name + "' (its inputs: " + known + ")");
+  };
+  std::vector<CalibrationSample> samples;
+  if (files.empty()) {
+    std::mt19937 rng(0);
+    std::normal_distribution<float> normal;
+    samples.resize(static_cast<size_t>(random_samples));
+    for (CalibrationSample& sample : samples) {
+      for (graph::ValueId id : graph.inputs) {
+        const graph::Value& v = graph.value(id);
+        if (v.dtype != DType::kFloat32) continue;
+        std::vector<float> values(static_cast<size_t>(graph::numel(v.shape)));
+        for (float& x : values) x = normal(rng);
+        auto& bytes = sample[v.name];
+        bytes.resize(values.size() * sizeof(float));
+        std::memcpy(bytes.data(), values.data(), bytes.size());
+      }
+    }
+    return samples;
+  }
+  std::optional<size_t> count;
+  for (const auto& [name, path] : files) {
+    const graph::Value& v = find_input(name);
+    const NpyArray array = read_npy(path);
+    const std::string where = "--calibrate " + name + "=" + path;
+    check(array.dtype == v.dtype, where + ": " + std::string(dtype_name(array.dtype)) + " values for a " +
+                                      std::string(dtype_name(v.dtype)) + " input");
+    const bool one = array.shape == v.shape;
+    const bool stacked = array.shape.size() == v.shape.size() + 1 &&
+                         std::equal(v.shape.begin(), v.shape.end(), array.shape.begin() + 1) && array.shape[0] > 0;
+    check(one || stacked, where + ": shape " + shape_text(array.shape) + " is neither the input's " +
+                              shape_text(v.shape) + " nor N of them [N, ...]");
+    const size_t n = one ? 1 : static_cast<size_t>(array.shape[0]);
+    check(!count || *count == n, where + ": " + std::to_string(n) + " samples, but another input has " +
+                                     std::to_string(count.value_or(0)));
+    count = n;
+    samples.resize(n);
+    const size_t bytes = array.data.size() / n;
+    for (size_t s = 0; s < n; ++s) {
+      samples[s][name].assign(array.data.begin() + static_cast<std::ptrdiff_t>(s * bytes),
+                              array.data.begin() + static_cast<std::ptrdiff_t>((s + 1) * bytes));
+    }
+  }
+  return samples;
+}
+
+PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
+                                 void (*progress)(const std::string& message)) {
+  check(!samples.empty(), "choosing a precision needs at least one calibration input");
+  auto say = [&](const std::string& message) {
+    if (progress) progress(message);
+  };
+  PrecisionReport report{.mode = mode};
+  const std::vector<bool> heads = graph::output_heads(graph);
+  std::vector<size_t> candidates;
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    graph.nodes[i].precision = DType::kFloat32;
+    if (!graph::is_layer(graph.nodes[i].op)) continue;
+    ++report.layers;
+    if (heads[i]) {
+      ++report.heads;
+    } else {
+      candidates.push_back(i);
+    }
+  }
+  Runner runner{graph, samples};
+  say("running " + std::to_string(samples.size()) + " calibration inputs at float32");
+  const Runner::Result fp32 = runner.run(kernels::Precision::kFloat32);
+  const std::vector<Outputs>& reference = fp32.outputs;
+  report.fp32_ms = fp32.median_ms;
+
+  auto set_bf16 = [&](size_t count) {  // the first `count` candidates, in their order
+    for (graph::Node& node : runner.graph.nodes) node.precision = DType::kFloat32;
+    for (size_t c = 0; c < count; ++c) runner.graph.nodes[candidates[c]].precision = DType::kBFloat16;
+  };
+  auto errors_of = [&](size_t count) {
+    set_bf16(count);
+    return compare(graph, reference, runner.run(std::nullopt).outputs);
+  };
+
+  size_t chosen = 0;
+  if (mode == PrecisionMode::kBf16) {
+    chosen = candidates.size();
+  } else if (mode == PrecisionMode::kAuto) {
+    say("timing every layer at bf16");
+    const Runner::Result bf16 = runner.run(kernels::Precision::kBf16);
+    // Layers with a bf16 kernel here, by the time it saves, most first; then the others.
+    auto saving = [&](size_t i) {
+      return bf16.kernels[i].find("bf16") == std::string::npos ? 0.0 : fp32.step_ms[i] - bf16.step_ms[i];
+    };
+    std::stable_sort(candidates.begin(), candidates.end(), [&](size_t a, size_t b) { return saving(a) > saving(b); });
+    const size_t gaining = static_cast<size_t>(
+        std::count_if(candidates.begin(), candidates.end(), [&](size_t i) { return saving(i) > 0.0; }));
+    report.no_gain = static_cast<int>(candidates.size() - gaining);
+    // The longest prefix within the bound: lo passes (0 always does), hi fails.
+    size_t lo = 0, hi = gaining + 1;
+    say("trying all " + std::to_string(gaining) + " layers that gain");
+    if (within(errors_of(gaining))) {
+      lo = gaining;
+    } else {
+      hi = gaining;
+      while (hi - lo > 1) {
+        const size_t mid = (lo + hi) / 2;
+        say("trying the " + std::to_string(mid) + " that gain most");
+        (within(errors_of(mid)) ? lo : hi) = mid;
+      }
+    }
+    chosen = lo;
+    report.over_bound = static_cast<int>(gaining - chosen);
+  }
+  set_bf16(chosen);
+  report.bf16_layers = static_cast<int>(chosen);
+  if (chosen == 0) {
+    report.outputs = compare(graph, reference, reference);
+    report.chosen_ms = report.fp32_ms;
+  } else {
+    say("measuring the choice");
+    const Runner::Result result = runner.run(std::nullopt);
+    report.outputs = compare(graph, reference, result.outputs);
+    report.chosen_ms = result.median_ms;
+  }
+  for (size_t i = 0; i < graph.nodes.size(); ++i) graph.nodes[i].precision = runner.graph.nodes[i].precision;
+  return report;
+}
+
+std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) {
+  char line[512];
+  std::string out = "precision: " + std::string(mode_name(r.mode)) + ": " + std::to_string(r.bf16_layers) + " of " +
+                    std::to_string(r.layers) + " layers in bf16 (float32: " + std::to_string(r.heads) + " output head" +
+                    (r.heads == 1 ? "" : "s");
+  if (r.mode == PrecisionMode::kAuto) {
+    out += ", " + std::to_string(r.no_gain) + " without a faster bf16 kernel here, " + std::to_string(r.over_bound) +
+           " to stay within the accuracy bound";
+  }
+  out += ")\n";
+  std::snprintf(line, sizeof(line), "           on %zu %s: 1 thread %.3g ms at float32, %.3g ms as chosen (median runs)\n",
+                samples, calibrated ? "calibration inputs (--calibrate)" : "random inputs (standard normal, seed 0)",
+                r.fp32_ms, r.chosen_ms);
+  out += line;
+  for (const OutputError& e : r.outputs) {
+    std::snprintf(line, sizeof(line),
+                  "           output %s: max |error| %.4g, mean %.3g against float32 (bound %.4g: %s)\n", e.name.c_str(),
+                  e.max_abs_error, e.mean_abs_error, e.bound, e.max_abs_error <= e.bound ? "within" : "OVER");
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace omni::onnx_import

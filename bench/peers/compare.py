@@ -23,6 +23,20 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEERS = ("ours", "ort", "torch", "opencv")
 PEER_TITLES = {"ours": "ours", "ort": "ONNX Runtime", "torch": "PyTorch", "opencv": "OpenCV DNN"}
+PRECISIONS = ("fp32", "bf16", "auto")  # ours below fp32: M.<precision>.omni (omni-convert --precision)
+
+
+def ours_at(precision):
+    """The peer name of ours on the model converted at `precision` ("ours" for fp32)."""
+    return "ours" if precision == "fp32" else f"ours_{precision}"
+
+
+def is_ours(peer):
+    return peer == "ours" or peer.startswith("ours_")
+
+
+def title(peer):
+    return f"ours {peer[len('ours_'):]}" if peer.startswith("ours_") else PEER_TITLES[peer]
 
 
 class Unsupported(Exception):
@@ -64,7 +78,7 @@ class Bench:
         # Every peer on the same cores, 0 ... threads - 1: the cores of a shared machine differ
         # (one ran resnet18 ~20% slower than the other here), and a one-thread peer left to
         # the scheduler lands on either.
-        if shutil.which("taskset") and threads <= (os.cpu_count() or 1):
+        if self.a.pin and shutil.which("taskset") and threads <= (os.cpu_count() or 1):
             return ["taskset", "-c", f"0-{threads - 1}", *self.peer_command(peer, model, threads, runs, output_dir)]
         return self.peer_command(peer, model, threads, runs, output_dir)
 
@@ -74,8 +88,9 @@ class Bench:
         for spec in self.input_flags(model):
             flags += ["--input", spec]
         out = ["--output-dir", output_dir] if output_dir else []
-        if peer == "ours":
-            cmd = [self.a.omni_run, os.path.join(md, model + ".omni"), *flags, "--runs", str(runs),
+        if is_ours(peer):
+            suffix = "" if peer == "ours" else "." + peer[len("ours_"):]
+            cmd = [self.a.omni_run, os.path.join(md, model + suffix + ".omni"), *flags, "--runs", str(runs),
                    "--threads", str(threads), "--json", *out]
             # Our process's peak RSS (mmapped weights that were touched included), for the memory table.
             return ["/usr/bin/time", "-f", "MAXRSS_KB %M", *cmd] if self.time_cmd else cmd
@@ -100,7 +115,7 @@ class Bench:
             raise Unsupported(short_reason(out[out.find("UNSUPPORTED"):]))
         if rc != 0:
             raise RuntimeError(f"{peer} failed on {model} (exit {rc}):\n{out[-2000:]}\n{err[-2000:]}")
-        if peer == "ours":
+        if is_ours(peer):
             try:
                 result = json.loads(out.strip().splitlines()[-1])  # omni-run --json: one line
             except (IndexError, ValueError):
@@ -130,6 +145,7 @@ class Bench:
             if "ort" not in outputs:
                 return {"output": name, "reference": None, "peers": rows}
             ref = outputs["ort"]
+            torch_ref = outputs.get("torch")
             for peer, o in outputs.items():
                 if peer == "ort":
                     continue
@@ -138,6 +154,9 @@ class Bench:
                 else:
                     rows[peer] = {"max_abs_diff": float(np.abs(o.astype(np.float64) - ref).max()),
                                   "max_abs_ref": float(np.abs(ref).max())}
+                    if torch_ref is not None and is_ours(peer) and torch_ref.shape == o.shape:
+                        rows[peer]["max_abs_diff_torch"] = float(np.abs(o.astype(np.float64) - torch_ref).max())
+                        rows[peer]["max_abs_torch"] = float(np.abs(torch_ref).max())
         return {"output": name, "reference": "ort", "peers": rows}
 
     # --- timing -----------------------------------------------------------------------------
@@ -175,6 +194,7 @@ class Bench:
 
 
 def latency_table(results, peers, key):
+    peers = [p for p in peers if not p.startswith("ours_")]  # the precision table has those
     others = [p for p in peers if p != "ours"]
     head = ["model", "threads"] + [PEER_TITLES[p] + " ms" for p in peers] + \
            [f"ours/{PEER_TITLES[p]}" for p in others if "ours" in peers]
@@ -190,6 +210,30 @@ def latency_table(results, peers, key):
     return "\n".join(lines)
 
 
+def precision_table(results, peers):
+    """Ours at each precision against ONNX Runtime's float32, with the output error against the
+    float32 PyTorch reference (ONNX Runtime's where PyTorch did not run)."""
+    ours = [p for p in peers if is_ours(p)]
+    if len(ours) < 2:
+        return ""
+    lines = ["| model | threads | precision | ours ms | ONNX Runtime fp32 ms | ours/ORT | max abs error vs fp32 "
+             "reference | bound 1e-2 x max(1, max \\|ref\\|) |", "|---|---|---|---|---|---|---|---|"]
+    for row in results["timings"]:
+        s, check = row["peers"], results["checks"].get(row["model"], {}).get("peers", {})
+        ort = s.get("ort", {}).get("median_ms")
+        for p in ours:
+            ms = s[p].get("median_ms")
+            c = check.get(p, {})
+            torch = "max_abs_diff_torch" in c
+            err = c.get("max_abs_diff_torch" if torch else "max_abs_diff")
+            ref = c.get("max_abs_torch" if torch else "max_abs_ref")
+            lines.append(f"| {row['model']} | {row['threads']} | {p[len('ours_'):] if p != 'ours' else 'fp32'} | "
+                         f"{ms:.1f} | " + (f"{ort:.1f} | {ms / ort:.2f}" if ort and ms else "N/A | N/A") + " | " +
+                         (f"{err:.3g} ({'PyTorch' if torch else 'ORT'})" if err is not None else "-") + " | " +
+                         (f"{1e-2 * max(1.0, ref):.3g}" if ref is not None else "-") + " |")
+    return "\n".join(lines)
+
+
 def mib(b):
     return f"{b / 2**20:.1f}" if b is not None else "-"
 
@@ -199,7 +243,7 @@ def tables(results, peers):
     for row in results["timings"]:
         for p in peers:
             if "unsupported" in row["peers"][p]:
-                note = f"{PEER_TITLES[p]} on {row['model']}: N/A, {short_reason(row['peers'][p]['unsupported'])}"
+                note = f"{title(p)} on {row['model']}: N/A, {short_reason(row['peers'][p]['unsupported'])}"
                 if note not in notes:
                     notes.append(note)
     timing = latency_table(results, peers, "median_ms") + ("\n\n" + "\n".join("- " + n for n in notes) if notes else "")
@@ -218,9 +262,9 @@ def tables(results, peers):
     for model, c in results["checks"].items():
         for p, r in c["peers"].items():
             if "max_abs_diff" in r:
-                chk.append(f"| {model} | {c['output']} | {PEER_TITLES[p]} | {r['max_abs_diff']:.3g} | {r['max_abs_ref']:.3g} |")
+                chk.append(f"| {model} | {c['output']} | {title(p)} | {r['max_abs_diff']:.3g} | {r['max_abs_ref']:.3g} |")
             else:
-                chk.append(f"| {model} | {c['output']} | {PEER_TITLES[p]} | {short_reason(r['status'])} | |")
+                chk.append(f"| {model} | {c['output']} | {title(p)} | {short_reason(r['status'])} | |")
     return timing, best, "\n".join(mem), "\n".join(chk)
 
 
@@ -231,10 +275,13 @@ def main(argv=None):
     ap.add_argument("--models", default="resnet18 policy_240x320 policy_480x640")
     ap.add_argument("--threads", default="1 2")
     ap.add_argument("--peers", default=" ".join(PEERS))
+    ap.add_argument("--precisions", default="fp32",
+                    help="ours at these precisions, from " + " ".join(PRECISIONS) + " (M.<precision>.omni below fp32)")
     ap.add_argument("--runs", type=int, default=20)
     ap.add_argument("--torch-runs", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--no-check", action="store_true")
+    ap.add_argument("--no-pin", dest="pin", action="store_false", help="leave the peers to the scheduler (no taskset)")
     ap.add_argument("--omni-run", default="")
     ap.add_argument("--opencv-bench", default="")
     ap.add_argument("--ort-dir", default="")
@@ -245,6 +292,12 @@ def main(argv=None):
     bad = [p for p in args.peers.split() if p not in PEERS]
     if bad:
         ap.error(f"unknown peers {bad}; known: {' '.join(PEERS)}")
+    bad = [p for p in args.precisions.split() if p not in PRECISIONS]
+    if bad:
+        ap.error(f"unknown precisions {bad}; known: {' '.join(PRECISIONS)}")
+    if "ours" in peers:
+        at = peers.index("ours") + 1
+        peers[at:at] = [ours_at(p) for p in args.precisions.split() if p != "fp32"]
     if args.from_json:
         with open(args.from_json) as f:
             results = json.load(f)
@@ -257,7 +310,7 @@ def main(argv=None):
     results = {"machine": {"cpu": cpu_name(), "cores": os.cpu_count(), "loadavg_start": os.getloadavg()[0]},
                "environment": {k: os.environ[k] for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "OMP_PROC_BIND")
                                if k in os.environ},
-               "settings": {"runs": args.runs, "torch_runs_policy": args.torch_runs, "rounds": args.rounds,
+               "settings": {"runs": args.runs, "torch_runs_policy": args.torch_runs, "rounds": args.rounds, "pinned": args.pin,
                             "threads": threads, "peers": peers},
                "checks": {}, "timings": []}
     if not args.no_check:
@@ -284,6 +337,7 @@ def main(argv=None):
 
 def render(results, peers):
     timing, best, mem, chk = tables(results, peers)
+    precision = precision_table(results, peers)
     st = results["settings"]
     env = " ".join(f"{k}={v}" for k, v in results["environment"].items()) or "none"
     torch_note = f" (PyTorch on the policy: {st['torch_runs_policy']})" if "torch" in peers else ""
@@ -291,9 +345,11 @@ def render(results, peers):
           f"{results['machine']['loadavg_start']:.1f} at start, {results['machine']['loadavg_end']:.1f} at end; "
           f"OpenMP environment: {env}. Median of {st['rounds']} "
           f"alternating rounds, each the median of {st['runs']} runs"
-          f"{torch_note}; every peer pinned to cores 0 ... threads - 1 (taskset) where it can be.\n\n"
+          f"{torch_note}; " + ("every peer pinned to cores 0 ... threads - 1 (taskset) where it can be"
+                               if st.get("pinned", True) else "no pinning (--no-pin)") + ".\n\n"
           f"### Latency (median ms)\n\n{timing}\n\n### Best run (min ms over all rounds; less sensitive to a busy machine)\n\n"
-          f"{best}\n\n### Memory\n\n{mem}\n\n### Correctness\n\n{chk}\n")
+          f"{best}\n\n" + (f"### Precision\n\n{precision}\n\n" if precision else "") +
+          f"### Memory\n\n{mem}\n\n### Correctness\n\n{chk}\n")
     return md
 
 

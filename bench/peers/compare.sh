@@ -23,10 +23,14 @@ options:
   --threads "1 2"   thread counts (default "1 2")
   --models "..."    from: resnet18 policy_240x320 policy_480x640 (default: all three)
   --peers "..."     from: ours ort torch opencv (default: all)
+  --precisions "."  ours at these precisions, from: fp32 bf16 auto (default fp32); below fp32 each
+                    model is converted with omni-convert --precision P, its inputs as calibration,
+                    and a Precision table gives ours/ORT float32 and the error against PyTorch's
   --torch-runs N    cap on PyTorch's runs for the policy models (default 3; Debian's torch uses
                     the reference BLAS, so one policy run takes seconds)
   --smoke           CI mode: resnet18, 1 thread, 2 runs, 1 round (no timing is judged)
   --no-check        skip the output comparison
+  --no-pin          leave every peer to the scheduler (default: taskset to cores 0 ... threads - 1)
   --build-dir DIR   CMake build folder with bin/omni-run, bin/omni-convert, bench/opencv_dnn_bench
                     (default build; built there with cmake --build unless --no-build)
   --no-build        do not run cmake --build
@@ -37,8 +41,8 @@ options:
 EOF
 }
 
-RUNS=20 ROUNDS=3 THREADS="1 2" MODELS="resnet18 policy_240x320 policy_480x640" PEERS="ours ort torch opencv"
-TORCH_RUNS=3 CHECK=1 BUILD_DIR="$ROOT/build" DO_BUILD=1 MODELS_DIR="" ORT_DIR="$ROOT/build/peers" OUT=""
+RUNS=20 ROUNDS=3 THREADS="1 2" MODELS="resnet18 policy_240x320 policy_480x640" PEERS="ours ort torch opencv" PRECISIONS="fp32"
+TORCH_RUNS=3 CHECK=1 PIN=1 BUILD_DIR="$ROOT/build" DO_BUILD=1 MODELS_DIR="" ORT_DIR="$ROOT/build/peers" OUT=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --runs) RUNS="$2"; shift 2 ;;
@@ -46,9 +50,11 @@ while [[ $# -gt 0 ]]; do
     --threads) THREADS="$2"; shift 2 ;;
     --models) MODELS="$2"; shift 2 ;;
     --peers) PEERS="$2"; shift 2 ;;
+    --precisions) PRECISIONS="$2"; shift 2 ;;
     --torch-runs) TORCH_RUNS="$2"; shift 2 ;;
     --smoke) MODELS="resnet18" THREADS="1" RUNS=2 ROUNDS=1 TORCH_RUNS=1; shift ;;
     --no-check) CHECK=0; shift ;;
+    --no-pin) PIN=0; shift ;;
     --build-dir) BUILD_DIR="$(realpath -m "$2")"; shift 2 ;;
     --no-build) DO_BUILD=0; shift ;;
     --models-dir) MODELS_DIR="$(realpath -m "$2")"; shift 2 ;;
@@ -98,11 +104,25 @@ for m in $MODELS; do
   if [[ ! -f "$omni" || "$omni" -ot "$onnx" || "$omni" -ot "$OMNI_CONVERT" ]]; then
     "$OMNI_CONVERT" "$onnx" -o "$omni" >/dev/null
   fi
+  for p in $PRECISIONS; do
+    [[ $p == fp32 ]] && continue
+    lowered="$MODELS_DIR/$m.$p.omni"
+    if [[ ! -f "$lowered" || "$lowered" -ot "$onnx" || "$lowered" -ot "$OMNI_CONVERT" ]]; then
+      # The model's own inputs calibrate (the manifest's .npy files).
+      mapfile -t calibrate < <("$PY" -c 'import json, os, sys
+m = json.load(open(sys.argv[1]))
+for k, v in m["inputs"].items():
+    print("--calibrate"); print(k + "=" + os.path.join(os.path.dirname(sys.argv[1]), v))' "$MODELS_DIR/$m.json")
+      echo "compare.sh: converting $m at --precision $p"
+      "$OMNI_CONVERT" "$onnx" -o "$lowered" --precision "$p" "${calibrate[@]}" 2>/dev/null | sed 's/^/  /'
+    fi
+  done
 done
 
 # 4. Check, time, tabulate.
-args=(--models-dir "$MODELS_DIR" --models "$MODELS" --threads "$THREADS" --peers "$PEERS" --runs "$RUNS"
+args=(--models-dir "$MODELS_DIR" --models "$MODELS" --threads "$THREADS" --peers "$PEERS" --precisions "$PRECISIONS" --runs "$RUNS"
       --rounds "$ROUNDS" --torch-runs "$TORCH_RUNS" --omni-run "$OMNI_RUN" --ort-dir "$ORT_DIR" --out "$OUT")
 [[ -n "$OPENCV_BENCH" ]] && args+=(--opencv-bench "$OPENCV_BENCH")
 [[ $CHECK == 0 ]] && args+=(--no-check)
+[[ $PIN == 0 ]] && args+=(--no-pin)
 exec "$PY" "$HERE/compare.py" "${args[@]}"

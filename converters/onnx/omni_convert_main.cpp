@@ -31,10 +31,12 @@ Options:
   --precision fp32|bf16|auto     the arithmetic of the layers (Gemm, MatMul, Conv), stored per
                                  layer in the model file (a session runs it unless told a
                                  precision): fp32 (default); bf16 for every layer but the
-                                 output heads; auto for the layers that bf16 speeds up most on
-                                 this machine, as many as keep every output within 1e-2 x
-                                 max(1, max |float32 output|) of float32 on the calibration
-                                 inputs. Below fp32 the accuracy against float32 is printed.
+                                 output heads; auto for the layers with bf16 kernels on this
+                                 machine that save most (multiply-adds) per accuracy lost, as
+                                 many as keep every output within 1e-2 x max(1, max |float32
+                                 output|) of float32 on the calibration inputs (a session per
+                                 layer: minutes for a large model). Below fp32 the accuracy
+                                 against float32 is printed.
                                  (fp16 and int8 are not available yet.)
   --calibrate NAME=FILE.npy      calibration values of graph input NAME: one input's shape, or
                                  N of them stacked [N, ...]; repeat for each input (the same N).

@@ -1,6 +1,7 @@
 #include "omni/onnx_import/precision.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -41,33 +42,27 @@ struct Runner {
   // What a session of the graph at one precision computed and how long it took.
   struct Result {
     std::vector<Outputs> outputs;       // per sample
-    std::vector<double> step_ms;        // per node: its step's time, summed over the runs
     std::vector<std::string> kernels;   // per node: the kernel that ran it
     double median_ms = 0.0;             // of whole runs
   };
 
   // Runs the samples through a session of the graph at `precision` (unset: the nodes' own),
-  // one thread, at least kTimedRuns runs (the samples in turn).
-  Result run(std::optional<kernels::Precision> precision) const {
+  // one thread; `timed`: at least kTimedRuns runs (the samples in turn).
+  Result run(std::optional<kernels::Precision> precision, bool timed = false) const {
     constexpr size_t kTimedRuns = 3;
     SessionOptions options;
     options.precision = precision;
     Session session = Session::from_graph(graph, options);
     const std::vector<StepInfo> steps = session.steps();
-    Result result{.step_ms = std::vector<double>(graph.nodes.size(), 0.0),
-                  .kernels = std::vector<std::string>(graph.nodes.size())};
+    Result result{.kernels = std::vector<std::string>(graph.nodes.size())};
     for (const StepInfo& step : steps) result.kernels[step.node_index] = step.kernel;
-    std::vector<double> seconds(steps.size()), totals;
-    for (size_t r = 0; r < std::max(kTimedRuns, samples.size()); ++r) {
+    std::vector<double> totals;
+    for (size_t r = 0; r < std::max(timed ? kTimedRuns : 1, samples.size()); ++r) {
       const CalibrationSample& sample = samples[r % samples.size()];
       for (const auto& [name, bytes] : sample) std::memcpy(session.input(name).data(), bytes.data(), bytes.size());
-      session.run_timed(seconds);
-      double total = 0.0;
-      for (size_t k = 0; k < seconds.size(); ++k) {
-        total += seconds[k] * 1e3;
-        result.step_ms[steps[k].node_index] += seconds[k] * 1e3;
-      }
-      totals.push_back(total);
+      const auto start = std::chrono::steady_clock::now();
+      session.run();
+      totals.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
       if (r >= samples.size()) continue;
       Outputs outputs;
       for (size_t i = 0; i < session.num_outputs(); ++i) {
@@ -108,6 +103,23 @@ std::vector<OutputError> compare(const graph::Graph& graph, const std::vector<Ou
     errors.push_back(e);
   }
   return errors;
+}
+
+// The multiply-adds of a layer: its output's elements times the length of each one's sum.
+double multiply_adds(const graph::Graph& graph, const graph::Node& node) {
+  const graph::Shape& a = graph.value(node.inputs[0]).shape;
+  const graph::Shape& w = graph.value(node.inputs[1]).shape;
+  double sum_length = 1.0;
+  if (node.op == "Gemm") {
+    sum_length = static_cast<double>(node.attr_int("transA", 0) ? a.front() : a.back());
+  } else if (node.op == "MatMul") {
+    sum_length = static_cast<double>(a.back());
+  } else if (node.op == "Conv" || node.op == "FusedConv") {
+    for (size_t d = 1; d < w.size(); ++d) sum_length *= static_cast<double>(w[d]);  // C / group x kernel
+  } else {
+    return 0.0;  // LSTM, GRU: no bf16 kernels
+  }
+  return static_cast<double>(graph::numel(graph.value(node.outputs[0]).shape)) * sum_length;
 }
 
 bool within(const std::vector<OutputError>& errors) {
@@ -194,7 +206,7 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   }
   Runner runner{graph, samples};
   say("running " + std::to_string(samples.size()) + " calibration inputs at float32");
-  const Runner::Result fp32 = runner.run(kernels::Precision::kFloat32);
+  const Runner::Result fp32 = runner.run(kernels::Precision::kFloat32, true);
   const std::vector<Outputs>& reference = fp32.outputs;
   report.fp32_ms = fp32.median_ms;
 
@@ -211,31 +223,44 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   if (mode == PrecisionMode::kBf16) {
     chosen = candidates.size();
   } else if (mode == PrecisionMode::kAuto) {
-    say("timing every layer at bf16");
+    say("finding the layers with bf16 kernels here");
     const Runner::Result bf16 = runner.run(kernels::Precision::kBf16);
-    // Layers with a bf16 kernel here, by the time it saves, most first; then the others.
-    auto saving = [&](size_t i) {
-      return bf16.kernels[i].find("bf16") == std::string::npos ? 0.0 : fp32.step_ms[i] - bf16.step_ms[i];
-    };
-    std::stable_sort(candidates.begin(), candidates.end(), [&](size_t a, size_t b) { return saving(a) > saving(b); });
-    const size_t gaining = static_cast<size_t>(
-        std::count_if(candidates.begin(), candidates.end(), [&](size_t i) { return saving(i) > 0.0; }));
-    report.no_gain = static_cast<int>(candidates.size() - gaining);
-    // The longest prefix within the bound: lo passes (0 always does), hi fails.
-    size_t lo = 0, hi = gaining + 1;
-    say("trying all " + std::to_string(gaining) + " layers that gain");
-    if (within(errors_of(gaining))) {
-      lo = gaining;
+    const auto with_kernel_end = std::stable_partition(
+        candidates.begin(), candidates.end(), [&](size_t i) { return bf16.kernels[i].find("bf16") != std::string::npos; });
+    const size_t with_kernel = static_cast<size_t>(with_kernel_end - candidates.begin());
+    report.no_kernel = static_cast<int>(candidates.size() - with_kernel);
+    // The order: multiply-adds (what bf16 halves) per share of the bound that the layer alone
+    // in bf16 costs, most first. A share is measured (one session per layer) and
+    // deterministic: outputs are bitwise reproducible, so a conversion does not depend on the
+    // machine's timing.
+    std::vector<double> worth(graph.nodes.size(), 0.0);
+    for (size_t c = 0; c < with_kernel; ++c) {
+      const size_t i = candidates[c];
+      say("the accuracy of layer " + std::to_string(c + 1) + " of " + std::to_string(with_kernel) + " in bf16 (" +
+          graph.nodes[i].label() + ")");
+      for (graph::Node& node : runner.graph.nodes) node.precision = DType::kFloat32;
+      runner.graph.nodes[i].precision = DType::kBFloat16;
+      double share = 0.0;
+      for (const OutputError& e : compare(graph, reference, runner.run(std::nullopt).outputs)) {
+        share = std::max(share, e.max_abs_error / e.bound);
+      }
+      worth[i] = multiply_adds(graph, graph.nodes[i]) / std::max(share, 1e-9);
+    }
+    std::stable_sort(candidates.begin(), with_kernel_end, [&](size_t a, size_t b) { return worth[a] > worth[b]; });
+    // The longest prefix within the bound: lo passes (no layer always does), hi fails.
+    size_t lo = 0, hi = with_kernel;
+    say("trying all " + std::to_string(with_kernel) + " layers with bf16 kernels");
+    if (within(errors_of(with_kernel))) {
+      lo = with_kernel;
     } else {
-      hi = gaining;
       while (hi - lo > 1) {
         const size_t mid = (lo + hi) / 2;
-        say("trying the " + std::to_string(mid) + " that gain most");
+        say("trying the first " + std::to_string(mid));
         (within(errors_of(mid)) ? lo : hi) = mid;
       }
     }
     chosen = lo;
-    report.over_bound = static_cast<int>(gaining - chosen);
+    report.over_bound = static_cast<int>(with_kernel - chosen);
   }
   set_bf16(chosen);
   report.bf16_layers = static_cast<int>(chosen);
@@ -244,7 +269,7 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     report.chosen_ms = report.fp32_ms;
   } else {
     say("measuring the choice");
-    const Runner::Result result = runner.run(std::nullopt);
+    const Runner::Result result = runner.run(std::nullopt, true);
     report.outputs = compare(graph, reference, result.outputs);
     report.chosen_ms = result.median_ms;
   }
@@ -258,7 +283,7 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
                     std::to_string(r.layers) + " layers in bf16 (float32: " + std::to_string(r.heads) + " output head" +
                     (r.heads == 1 ? "" : "s");
   if (r.mode == PrecisionMode::kAuto) {
-    out += ", " + std::to_string(r.no_gain) + " without a faster bf16 kernel here, " + std::to_string(r.over_bound) +
+    out += ", " + std::to_string(r.no_kernel) + " without a bf16 kernel here, " + std::to_string(r.over_bound) +
            " to stay within the accuracy bound";
   }
   out += ")\n";

@@ -4,12 +4,13 @@
 //   fp32  every node float32 (the default).
 //   bf16  every layer with bf16 kernels (Gemm, MatMul, Conv, FusedConv) in bf16 but the output
 //         heads (omni/graph/output_heads.h).
-//   auto  of those layers, the ones that save the most time, as many as keep every output
-//         within the accuracy bound on the calibration inputs: layers ordered by the time
-//         bf16 saves them on this machine (each step timed at float32 and at bf16, layers
-//         that save nothing dropped), then the longest prefix of that order whose outputs
-//         stay within the bound, found by bisection and measured, so the bound holds for the
-//         layers chosen on those inputs.
+//   auto  of those layers, the ones that save most for the accuracy they cost, as many as keep
+//         every output within the accuracy bound on the calibration inputs: the layers with a
+//         bf16 kernel on this machine, ordered by their multiply-adds (what bf16 halves) per
+//         share of the bound that the layer alone in bf16 costs (measured: one session per
+//         layer; deterministic, not timed), then the longest prefix of that order whose
+//         outputs stay within the bound, found by bisection and measured, so the bound holds
+//         for the layers chosen on those inputs.
 //
 // The accuracy bound (issue 14): every output element within 1e-2 x max(1, max |float32
 // output|) of the float32 session's, the maximum over every calibration input. Errors are
@@ -55,7 +56,7 @@ struct PrecisionReport {
   int layers = 0;         // layers with a lower-precision form (heads included)
   int heads = 0;          // of them, output heads (always float32)
   int bf16_layers = 0;    // chosen
-  int no_gain = 0;        // auto: bf16 saved no time here
+  int no_kernel = 0;      // auto: no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
   double fp32_ms = 0.0, chosen_ms = 0.0;  // one thread, median over the samples
   std::vector<OutputError> outputs;

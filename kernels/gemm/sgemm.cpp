@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 
+#include "omni/kernels/half.h"
 #include "sgemm_microkernels.h"
 
 namespace omni::kernels::gemm {
@@ -106,6 +107,14 @@ namespace {
 // as bf16 pair words, `width` words per step: element kk of line l is
 // base[l * line_stride + kk * k_stride], rounded to nearest even; k = K (an odd K's last pair)
 // and lines from `count` to `width` are zero.
+// The packed word of one bf16 pair: k even in the low half, each rounded to nearest even.
+// (Here, not in sgemm.h: the ISA files include that, and an inline function compiled under
+// their -m flags could be the copy the linker keeps.)
+uint32_t bf16_pair_word(float even, float odd) {
+  return static_cast<uint32_t>(BFloat16::from_float(even).bits) |
+         static_cast<uint32_t>(BFloat16::from_float(odd).bits) << 16;
+}
+
 void pack_bf16_pairs(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
                      int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width, float* out) {
   auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };

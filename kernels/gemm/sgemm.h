@@ -33,7 +33,6 @@
 #include <utility>
 
 #include "omni/kernels/cpu_features.h"
-#include "omni/kernels/half.h"
 #include "omni/kernels/precision.h"
 
 namespace omni::kernels::gemm {
@@ -76,12 +75,6 @@ constexpr bool serves(PackedOperands operands, Precision precision) {
          operands == (precision == Precision::kBf16 ? PackedOperands::kBf16Pairs : PackedOperands::kF32);
 }
 
-// The packed word of one bf16 pair: k even in the low half, each rounded to nearest even.
-inline uint32_t bf16_pair_word(float even, float odd) {
-  return static_cast<uint32_t>(BFloat16::from_float(even).bits) |
-         static_cast<uint32_t>(BFloat16::from_float(odd).bits) << 16;
-}
-
 struct SgemmMicroKernelInfo {
   std::string_view name;  // XNNPACK style: <dtype>_gemm_<MR>x<NR>_<isa> (sgemm_ for float32)
   Isa isa = Isa::kReference;
@@ -91,8 +84,9 @@ struct SgemmMicroKernelInfo {
   int kc = 0;          // K block: a kc x NR panel of B stays in L1
   int mc = 0, nc = 0;  // largest macro tile (one task): multiples of mr and nr
   SgemmMicroKernel run = nullptr;
-  // bf16 kernels: packs two float32 rows of k, n words (the pairs (even[i], odd[i]), each
-  // rounded as bf16_pair_word does) at out, in the ISA's vectors: the packers' inner loop.
+  // bf16 kernels: packs two float32 rows of k, n words (the pairs (even[i], odd[i]) of
+  // BFloat16::from_float's roundings, even in the low half) at out, in the ISA's vectors: the
+  // packers' inner loop.
   void (*pack_pairs)(const float* even, const float* odd, size_t n, float* out) = nullptr;
   // Time per (padded) row of C relative to the ISA's fastest kernel, measured: picks between
   // the kernels of one ISA by how much of their tile M fills.

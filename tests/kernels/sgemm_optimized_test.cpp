@@ -158,8 +158,8 @@ TEST(Sgemm, Bf16RoundsOperandsToNearestEven) {
 }
 
 TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
-  // Every bf16 kernel's vector packing against bf16_pair_word (BFloat16::from_float), bit for
-  // bit: ties both ways, values that round up into the next binade and to inf, signed zeros,
+  // Every bf16 kernel's vector packing against BFloat16::from_float, bit for bit: ties both
+  // ways, values that round up into the next binade and to inf, signed zeros,
   // denormals, infinities, NaNs with payloads in the low bits only, and random values; at every
   // length up to three vectors, so whole vectors and every partial tail are used.
   std::vector<float> specials = {0.0f, -0.0f, 1.0f + 0x1p-8f, 1.0f + 0x1p-8f + 0x1p-7f, 1.0f + 0x1p-8f + 0x1p-9f,
@@ -180,7 +180,9 @@ TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
         std::vector<float> out(n + 1, 12345.0f);
         uk->pack_pairs(even.data() + offset, odd.data() + offset, n, out.data());
         for (size_t i = 0; i < n; ++i) {
-          ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), bf16_pair_word(even[offset + i], odd[offset + i]))
+          const uint32_t want = static_cast<uint32_t>(BFloat16::from_float(even[offset + i]).bits) |
+                                static_cast<uint32_t>(BFloat16::from_float(odd[offset + i]).bits) << 16;
+          ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), want)
               << uk->name << " n " << n << " word " << i << ": " << even[offset + i] << ", " << odd[offset + i];
         }
         EXPECT_EQ(out[n], 12345.0f) << uk->name << " wrote past " << n << " words";

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <span>
 
 #include "omni/error.h"
 #include "omni/graph/output_heads.h"
@@ -41,10 +42,24 @@ struct Runner {
 
   // What a session of the graph at one precision computed and how long it took.
   struct Result {
-    std::vector<Outputs> outputs;       // per sample
-    std::vector<std::string> kernels;   // per node: the kernel that ran it
-    double median_ms = 0.0;             // of whole runs
+    std::vector<Outputs> outputs;  // per sample
+    double median_ms = 0.0;        // of whole runs
   };
+
+  // Per node, the kernel a session at `precision` chooses for it (nothing is run).
+  std::vector<std::string> kernels(kernels::Precision precision) const {
+    SessionOptions options;
+    options.precision = precision;
+    std::vector<std::string> out(graph.nodes.size());
+    for (const StepInfo& step : Session::from_graph(graph, options).steps()) out[step.node_index] = step.kernel;
+    return out;
+  }
+
+  // Sets the nodes in `bf16` to bfloat16 and every other to float32.
+  void set_bf16(std::span<const size_t> bf16) {
+    for (graph::Node& node : graph.nodes) node.precision = DType::kFloat32;
+    for (size_t i : bf16) graph.nodes[i].precision = DType::kBFloat16;
+  }
 
   // Runs the samples through a session of the graph at `precision` (unset: the nodes' own),
   // one thread; `timed`: at least kTimedRuns runs (the samples in turn).
@@ -53,9 +68,7 @@ struct Runner {
     SessionOptions options;
     options.precision = precision;
     Session session = Session::from_graph(graph, options);
-    const std::vector<StepInfo> steps = session.steps();
-    Result result{.kernels = std::vector<std::string>(graph.nodes.size())};
-    for (const StepInfo& step : steps) result.kernels[step.node_index] = step.kernel;
+    Result result;
     std::vector<double> totals;
     for (size_t r = 0; r < std::max(timed ? kTimedRuns : 1, samples.size()); ++r) {
       const CalibrationSample& sample = samples[r % samples.size()];
@@ -210,23 +223,22 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   const std::vector<Outputs>& reference = fp32.outputs;
   report.fp32_ms = fp32.median_ms;
 
-  auto set_bf16 = [&](size_t count) {  // the first `count` candidates, in their order
-    for (graph::Node& node : runner.graph.nodes) node.precision = DType::kFloat32;
-    for (size_t c = 0; c < count; ++c) runner.graph.nodes[candidates[c]].precision = DType::kBFloat16;
-  };
-  auto errors_of = [&](size_t count) {
-    set_bf16(count);
+  // The errors against float32 with these nodes in bf16 and the others float32.
+  auto errors_of = [&](std::span<const size_t> bf16) {
+    runner.set_bf16(bf16);
     return compare(graph, reference, runner.run(std::nullopt).outputs);
   };
+  auto first = [&](size_t count) { return std::span<const size_t>(candidates.data(), count); };
 
   size_t chosen = 0;
   if (mode == PrecisionMode::kBf16) {
     chosen = candidates.size();
   } else if (mode == PrecisionMode::kAuto) {
     say("finding the layers with bf16 kernels here");
-    const Runner::Result bf16 = runner.run(kernels::Precision::kBf16);
-    const auto with_kernel_end = std::stable_partition(
-        candidates.begin(), candidates.end(), [&](size_t i) { return bf16.kernels[i].find("bf16") != std::string::npos; });
+    const std::vector<std::string> bf16_kernels = runner.kernels(kernels::Precision::kBf16);
+    const auto with_kernel_end = std::stable_partition(candidates.begin(), candidates.end(), [&](size_t i) {
+      return bf16_kernels[i].find("bf16") != std::string::npos;
+    });
     const size_t with_kernel = static_cast<size_t>(with_kernel_end - candidates.begin());
     report.no_kernel = static_cast<int>(candidates.size() - with_kernel);
     // The order: multiply-adds (what bf16 halves) per share of the bound that the layer alone
@@ -238,10 +250,8 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
       const size_t i = candidates[c];
       say("the accuracy of layer " + std::to_string(c + 1) + " of " + std::to_string(with_kernel) + " in bf16 (" +
           graph.nodes[i].label() + ")");
-      for (graph::Node& node : runner.graph.nodes) node.precision = DType::kFloat32;
-      runner.graph.nodes[i].precision = DType::kBFloat16;
       double share = 0.0;
-      for (const OutputError& e : compare(graph, reference, runner.run(std::nullopt).outputs)) {
+      for (const OutputError& e : errors_of(std::span<const size_t>(&i, 1))) {
         share = std::max(share, e.max_abs_error / e.bound);
       }
       worth[i] = multiply_adds(graph, graph.nodes[i]) / std::max(share, 1e-9);
@@ -250,19 +260,19 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     // The longest prefix within the bound: lo passes (no layer always does), hi fails.
     size_t lo = 0, hi = with_kernel;
     say("trying all " + std::to_string(with_kernel) + " layers with bf16 kernels");
-    if (within(errors_of(with_kernel))) {
+    if (within(errors_of(first(with_kernel)))) {
       lo = with_kernel;
     } else {
       while (hi - lo > 1) {
         const size_t mid = (lo + hi) / 2;
         say("trying the first " + std::to_string(mid));
-        (within(errors_of(mid)) ? lo : hi) = mid;
+        (within(errors_of(first(mid))) ? lo : hi) = mid;
       }
     }
     chosen = lo;
     report.over_bound = static_cast<int>(with_kernel - chosen);
   }
-  set_bf16(chosen);
+  runner.set_bf16(first(chosen));
   report.bf16_layers = static_cast<int>(chosen);
   if (chosen == 0) {
     report.outputs = compare(graph, reference, reference);

@@ -45,7 +45,6 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
 endif()
 
 find_package(Threads REQUIRED)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(FlatBuffers REQUIRED)
 find_package(ZLIB REQUIRED)
 
@@ -60,7 +59,7 @@ add_library(omni SHARED
   $<TARGET_OBJECTS:omni_graph>
   $<TARGET_OBJECTS:omni_kernels>
   $<TARGET_OBJECTS:omni_runtime>)
-target_link_libraries(omni PUBLIC omni_runtime_headers PRIVATE flatbuffers::flatbuffers ZLIB::ZLIB OpenMP::OpenMP_CXX)
+target_link_libraries(omni PUBLIC omni_runtime_headers PRIVATE flatbuffers::flatbuffers ZLIB::ZLIB Threads::Threads)
 target_link_libraries(omni PUBLIC omni_kernels_headers omni_graph_headers)
 
 # The library (and, with it, the Python package) for `cmake --install`.

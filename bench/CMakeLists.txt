@@ -14,6 +14,8 @@ set(OMNI_BENCH_SOURCES kernels_bench.cpp fma_peak.cpp conv_winograd_bench.cpp nn
 # The SGEMM peer: Eigen (the design card's linear-algebra package), vectorized for the build
 # machine as a user would build it (its benchmarks register only where that ISA runs).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# OpenMP: Eigen's own threads, and the FMA peak's (the library has its own pool).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 # GCC 12 warns about its own avx512fintrin.h there (_mm512_undefined_*, GCC bug 105593, fixed
 # in 13): -Wno-maybe-uninitialized for this file only.
 if(NOT CMAKE_CROSSCOMPILING)

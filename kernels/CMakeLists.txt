@@ -32,4 +32,4 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
 endif()
 
 add_library(omni_kernels OBJECT ${OMNI_KERNEL_SOURCES})
-target_link_libraries(omni_kernels PUBLIC omni_kernels_headers PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(omni_kernels PUBLIC omni_kernels_headers PRIVATE Threads::Threads)

@@ -14,16 +14,15 @@ PACKAGES=(
   pybind11-dev python3-dev   # the Python package omni (runtime/python)
   libonnx-dev libprotobuf-dev protobuf-compiler libonnx-testdata
   python3-numpy python3-torch python3-torchvision python3-onnx python3-h5py python3-matplotlib
-  # scripts/fuzz.sh and test.sh's ThreadSanitizer run: clang, libFuzzer, the sanitizer runtimes,
-  # clang's OpenMP (libomp, with Archer for ThreadSanitizer)
-  clang libclang-rt-14-dev libomp-dev
+  # scripts/fuzz.sh and test.sh's ThreadSanitizer run: clang, libFuzzer, the sanitizer runtimes
+  clang libclang-rt-14-dev
 )
 
 # The aarch64 (Jetson) cross build: cross compiler, qemu to run its tests, arm64 libraries.
 # OMNI_SKIP_AARCH64=1 skips it.
 if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
   PACKAGES+=(crossbuild-essential-arm64 qemu-user libflatbuffers-dev:arm64 zlib1g-dev:arm64 libgtest-dev:arm64
-            libgomp1:arm64 libstdc++6:arm64)
+            libstdc++6:arm64)
   if ! dpkg --print-foreign-architectures | grep -qx arm64; then
     if [ "$(id -u)" -ne 0 ]; then sudo dpkg --add-architecture arm64; else dpkg --add-architecture arm64; fi
   fi

@@ -40,16 +40,13 @@ if [ "${OMNI_SKIP_SANITIZERS:-0}" != 1 ]; then
       -E '^parity[.]full_size|^cli[.]experiments_smoke$' "$@"
 
   echo "== ThreadSanitizer: the threaded tests (loop stages, drivers end to end, kernels and the policy at 2-4 threads)"
-  # clang, for its OpenMP runtime: libomp's tool interface lets Archer (libarcher.so, from
-  # libomp-14-dev) tell ThreadSanitizer what OpenMP's barriers and tasks synchronize; the
-  # runtime itself is not instrumented, so its own accesses are ignored
+  # clang. The kernels' thread pool synchronizes with std::atomic only, which ThreadSanitizer
+  # sees; third-party libraries are not instrumented, so their own accesses are ignored
   # (ignore_noninstrumented_modules). No suppressions.
   CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja "${SANITIZER_FLAGS[@]}" -DOMNI_SANITIZE=thread \
     -DOMNI_BUILD_BENCH=OFF > /dev/null
   cmake --build build-tsan -j "$(nproc)" --target omni_threaded_tests
-  archer="$(dirname "$(readlink -f "$(command -v clang)")")/../lib/libarcher.so"
-  [ -f "$archer" ] || { echo "test.sh: no $archer (Debian's libomp-14-dev has it)" >&2; exit 1; }
-  OMP_TOOL_LIBRARIES="$archer" TSAN_OPTIONS="halt_on_error=1 ignore_noninstrumented_modules=1" \
+  TSAN_OPTIONS="halt_on_error=1 ignore_noninstrumented_modules=1" \
     ctest --test-dir build-tsan --output-on-failure -j "$(nproc)" -L threaded "$@"
 fi
 
@@ -63,6 +60,5 @@ if [ "${OMNI_SKIP_AARCH64:-0}" != 1 ] && [ "$(uname -m)" = x86_64 ]; then
   cmake -S . -B build-aarch64 -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/aarch64-linux-gnu.cmake -DOMNI_BUILD_APPS=OFF -DOMNI_BUILD_BENCH=OFF > /dev/null
   cmake --build build-aarch64 -j "$(nproc)"
-  # Under emulation, OpenMP's spinning waits cost far more than sleeping.
-  OMP_WAIT_POLICY=PASSIVE ctest --test-dir build-aarch64 --output-on-failure -j "$(nproc)" "$@"
+  ctest --test-dir build-aarch64 --output-on-failure -j "$(nproc)" "$@"
 fi

@@ -11,7 +11,7 @@ target_include_directories(omni_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 set(OMNI_ALLOCATION_COUNTING_TESTS zero_allocation_test dabn_session_test allocation_optimized_test loop_allocation_test)
 
 # The tests that run threads: the control loop and its stages, the drivers end to end, the
-# optimized kernels (LSTM/GRU included) at 2-4 threads, the golden policy (DABN adapt included) at 1-4 threads,
+# optimized kernels (LSTM/GRU included) at 2-4 threads and their thread pool (parallel_for), the golden policy (DABN adapt included) at 1-4 threads,
 # the task interpreter against its fake endpoint (a server thread).
 # They carry the label "threaded" (the others "unit"); the target omni_threaded_tests builds
 # them alone (the ThreadSanitizer run of scripts/test.sh).
@@ -19,7 +19,7 @@ set(OMNI_THREADED_TESTS
   loop_determinism_test drivers_end_to_end_test watchdog_test scheduler_test spsc_queue_test
   conv_winograd_test conv_optimized_test gemm_optimized_test matmul_optimized_test attention_optimized_test
   norm_optimized_test pool_optimized_test elementwise_optimized_test sgemm_optimized_test dabn_test
-  session_test golden_parity_test task_interpreter_test recurrent_optimized_test)
+  session_test golden_parity_test task_interpreter_test recurrent_optimized_test parallel_for_test)
 add_custom_target(omni_threaded_tests)
 
 # omni_add_test(SOURCE [extra libraries...])

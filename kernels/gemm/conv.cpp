@@ -27,6 +27,7 @@
 
 #include "omni/graph/spatial.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 
@@ -340,12 +341,10 @@ void run_conv_gemm(const RunContext& ctx) {
   const bool fused = !s.pixel_rows && plan.m_blocks() == 1;
   const int64_t panels = s.pixel_rows ? plan.a_panels() : plan.b_panels();
   const int team = plan.small() ? 1 : ctx.threads;
-#pragma omp parallel num_threads(team) if (team > 1)
   for (int64_t image = 0; image < s.batch; ++image) {
     const float* x_image = x + image * in_image;
     if (s.padded_copy) {
-#pragma omp for schedule(static)
-      for (int64_t c = 0; c < s.channels; ++c) copy_padded_channel(s, x_image, c, padded);
+      parallel_for(team, s.channels, [&](int64_t c) { copy_padded_channel(s, x_image, c, padded); });
     }
     const float* source = s.padded_copy ? padded : x_image;
     auto pack = [&](int64_t q) {
@@ -355,36 +354,28 @@ void run_conv_gemm(const RunContext& ctx) {
         pack_panel(s, source, q, packed_cols);
       }
     };
-    if (!fused) {
-#pragma omp for schedule(static)
-      for (int64_t q = 0; q < panels; ++q) pack(q);
-    }
+    if (!fused) parallel_for(team, panels, pack);
     const float* image_residual = residual ? residual + image * out_image : nullptr;
     float* y_image = y + image * out_image;
     if (s.pixel_rows) {
-#pragma omp for schedule(static)
-      for (int64_t t = 0; t < plan.tiles(); ++t) {
-        plan.compute_tile(t, packed_cols, s.packed_w.data(), transposed, plan.n(), ep);
-      }
-      // The barrier above: C^T is whole. The one after: the next image may reuse C^T.
-#pragma omp for schedule(static)
-      for (int64_t f = 0; f < plan.n(); f += 16) {
+      parallel_for(team, plan.tiles(),
+                   [&](int64_t t) { plan.compute_tile(t, packed_cols, s.packed_w.data(), transposed, plan.n(), ep); });
+      // C^T is whole once the loop above returns.
+      parallel_for(team, gemm::ceil_div(plan.n(), 16), [&](int64_t block) {
+        const int64_t f = block * 16;
         transpose_out(s, transposed, image_residual, y_image, f, std::min(plan.n(), f + 16));
-      }
+      });
       continue;
     }
     gemm::SgemmEpilogue image_ep = ep;
     image_ep.residual = image_residual;
-    // The barrier at the end of this loop also keeps the next image's packing from
-    // overwriting panels still in use.
-#pragma omp for schedule(static)
-    for (int64_t t = 0; t < plan.tiles(); ++t) {
+    parallel_for(team, plan.tiles(), [&](int64_t t) {
       if (fused) {
         const auto [first, end] = plan.tile_b_panels(t);
         for (int64_t q = first; q < end; ++q) pack(q);
       }
       plan.compute_tile(t, s.packed_w.data(), packed_cols, y_image, plan.n(), image_ep);
-    }
+    });
   }
 }
 

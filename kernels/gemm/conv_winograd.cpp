@@ -16,8 +16,9 @@
 //   2. GEMM + output transform: tasks (panel, chunk of filters), each with its own M area,
 //      do the 36 GEMMs of their chunk x panel, then the output transform and epilogue.
 // Where the layer has enough panels to share whole (at least two per thread, or as many per
-// thread), each thread does both for a contiguous run of the layer's panels, one panel after
-// the other through a V slot of its own (so a block needs a panel per thread): the panel's V
+// thread), each thread does both for a contiguous run of the layer's panels (and then for
+// panels left at the end of the others' runs: parallel_for.h), one panel after the other
+// through a V slot of its own (so a block needs a panel per thread): the panel's V
 // is still in its core's L2 when the GEMMs read it, no barrier is needed, and a thread's
 // tiles are mostly of the images its core wrote in the layer before (ResNet18's 56x56 layers
 // 17% faster at 2 threads, 7% at 1; the policy's 60x80 and 30x40 ones 10-25% at 2 threads).
@@ -39,14 +40,12 @@
 // Selection (priority above im2col, kWinogradPriority): only where it beats im2col, measured
 // with bench/conv_winograd_bench.cpp; see winograd_wins() below. Everything else (strided,
 // dilated, grouped, non-3x3, few tiles) stays with the im2col / reference kernels.
-#include <omp.h>
-
 #include <algorithm>
 #include <string>
 
 #include "omni/graph/spatial.h"
-#include "omni/kernels/balanced_share.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 #include "winograd_transform.h"
@@ -351,56 +350,50 @@ void run_winograd(const RunContext& ctx) {
   float* m = v + kPoints * s.v_stride;
   const double work = static_cast<double>(s.tiles) * s.channels * s.filters * kPoints;
   const int team = work < 64.0 * 64.0 * 64.0 ? 1 : ctx.threads;
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
-    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-    // One cost per panel (its GEMMs grow with the padded panel width and the channels, its
-    // output transform with its tiles), for every split below.
-    auto panel_cost = [&](int64_t t0) {
-      return static_cast<double>(nr * s.channels + 8 * std::min(nr, s.tiles - t0));
-    };
-    const int64_t all_panels = gemm::ceil_div(s.tiles, nr);
-    if (threads <= s.block_panels && (all_panels % threads == 0 || all_panels >= 2 * threads)) {
-      // Whole panels per thread (see the top of the file), a contiguous run of the layer's,
-      // each through V's panel slot and M areas of that thread's number.
-      const auto [begin, end] =
-          balanced_share(all_panels, thread, threads, [&](int64_t q) { return panel_cost(q * nr); });
-      float* m_own = m + static_cast<size_t>(thread * s.chunks) * s.m_task_floats;
-      for (int64_t q = begin; q < end; ++q) {
-        for (int64_t c = 0; c < s.channels; ++c) run_input_task(s, x, v, q * nr, thread, c);
-        for (int64_t chunk = 0; chunk < s.chunks; ++chunk) {
-          run_gemm_task(s, ctx, v, m_own + static_cast<size_t>(chunk) * s.m_task_floats, q * nr, chunk, thread);
-        }
-      }
-    } else {
-      for (int64_t block = 0; block < s.blocks; ++block) {
-        const int64_t block_t0 = block * s.block_panels * nr;
-        const int64_t panels = std::min(s.block_panels, gemm::ceil_div(s.tiles - block_t0, nr));
-        auto block_panel_cost = [&](int64_t q) { return panel_cost(block_t0 + q * nr); };
-        // Few panels: each step is one loop over the block's, cut at the same panels so that
-        // a thread multiplies the panels it transformed (keeping V local matters more than
-        // balancing the smaller input transform by tiles).
-        // 1. Input transform, (panel, channel) tasks.
-        const auto [in_begin, in_end] = balanced_share(
-            panels * s.channels, thread, threads, [&](int64_t task) { return block_panel_cost(task / s.channels); });
-        for (int64_t task = in_begin; task < in_end; ++task) {
+  // One cost per panel (its GEMMs grow with the padded panel width and the channels, its
+  // output transform with its tiles), for every split below.
+  auto panel_cost = [&](int64_t t0) { return static_cast<double>(nr * s.channels + 8 * std::min(nr, s.tiles - t0)); };
+  const int64_t all_panels = gemm::ceil_div(s.tiles, nr);
+  if (team <= s.block_panels && (all_panels % team == 0 || all_panels >= 2 * team)) {
+    // Whole panels, each runner starting on a contiguous run of the layer's, each panel
+    // through V's panel slot and M areas of its runner's slot.
+    parallel_for_balanced(
+        team, all_panels, [&](int64_t q) { return panel_cost(q * nr); },
+        [&](int64_t q, int slot) {
+          float* m_own = m + static_cast<size_t>(slot * s.chunks) * s.m_task_floats;
+          for (int64_t c = 0; c < s.channels; ++c) run_input_task(s, x, v, q * nr, slot, c);
+          for (int64_t chunk = 0; chunk < s.chunks; ++chunk) {
+            run_gemm_task(s, ctx, v, m_own + static_cast<size_t>(chunk) * s.m_task_floats, q * nr, chunk, slot);
+          }
+        });
+    return;
+  }
+  for (int64_t block = 0; block < s.blocks; ++block) {
+    const int64_t block_t0 = block * s.block_panels * nr;
+    const int64_t panels = std::min(s.block_panels, gemm::ceil_div(s.tiles - block_t0, nr));
+    auto block_panel_cost = [&](int64_t q) { return panel_cost(block_t0 + q * nr); };
+    // Few panels: each step is one loop over the block's, its shares cut at the same panels
+    // so that a runner multiplies the panels it transformed (keeping V local matters more
+    // than balancing the smaller input transform by tiles).
+    // 1. Input transform, (panel, channel) tasks.
+    parallel_for_balanced(
+        team, panels * s.channels, [&](int64_t task) { return block_panel_cost(task / s.channels); },
+        [&](int64_t task) {
           const int64_t q = task / s.channels;
           run_input_task(s, x, v, block_t0 + q * nr, q, task % s.channels);
-        }
-#pragma omp barrier
-        // 2. GEMMs and output transform, (panel, chunk) tasks; the barrier after it keeps the
-        //    next block's input transform from overwriting V in use.
-        const auto [gemm_begin, gemm_end] = balanced_share(panels * s.chunks, thread, threads, [&](int64_t task) {
+        });
+    // 2. GEMMs and output transform, (panel, chunk) tasks; the next block's input transform
+    //    starts after they have all returned, so it never overwrites V in use.
+    parallel_for_balanced(
+        team, panels * s.chunks,
+        [&](int64_t task) {
           const int64_t rows = std::min(s.chunk_rows, s.filters - task % s.chunks * s.chunk_rows);
           return static_cast<double>(rows) * block_panel_cost(task / s.chunks);
-        });
-        for (int64_t task = gemm_begin; task < gemm_end; ++task) {
+        },
+        [&](int64_t task) {
           const int64_t chunk = task % s.chunks, q = task / s.chunks;
           run_gemm_task(s, ctx, v, m + static_cast<size_t>(task) * s.m_task_floats, block_t0 + q * nr, chunk, q);
-        }
-#pragma omp barrier
-      }
-    }
+        });
   }
 }
 

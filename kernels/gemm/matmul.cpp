@@ -8,6 +8,7 @@
 
 #include "omni/kernels/broadcast.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 
@@ -92,28 +93,22 @@ void run_matmul(const RunContext& ctx) {
 
   const bool small = plan.small() && gemms == 1;
   const int team = small ? 1 : ctx.threads;
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
-#pragma omp for schedule(static)
-    for (int64_t i = 0; i < gemms * a_panels; ++i) {
-      const int64_t g = i / a_panels;
-      plan.pack_a_panel({a + s.a_offset[static_cast<size_t>(g)], s.k, 1}, i % a_panels,
-                        packed_a + static_cast<size_t>(g) * a_floats);
-    }
-    if (!s.b_constant) {
-#pragma omp for schedule(static)
-      for (int64_t i = 0; i < s.b_matrices * b_panels; ++i) {
-        const int64_t g = i / b_panels;
-        plan.pack_b_panel({b + g * s.k * s.n, s.n, 1}, i % b_panels, packed_b_run + static_cast<size_t>(g) * b_floats);
-      }
-    }
-#pragma omp for schedule(static)
-    for (int64_t i = 0; i < gemms * tiles; ++i) {
-      const size_t g = static_cast<size_t>(i / tiles);
-      plan.compute_tile(i % tiles, packed_a + g * a_floats, packed_b + static_cast<size_t>(s.b_index[g]) * b_floats,
-                        y + static_cast<int64_t>(g) * plan.m() * s.n, s.n, ep);
-    }
+  parallel_for(team, gemms * a_panels, [&](int64_t i) {
+    const int64_t g = i / a_panels;
+    plan.pack_a_panel({a + s.a_offset[static_cast<size_t>(g)], s.k, 1}, i % a_panels,
+                      packed_a + static_cast<size_t>(g) * a_floats);
+  });
+  if (!s.b_constant) {
+    parallel_for(team, s.b_matrices * b_panels, [&](int64_t i) {
+      const int64_t g = i / b_panels;
+      plan.pack_b_panel({b + g * s.k * s.n, s.n, 1}, i % b_panels, packed_b_run + static_cast<size_t>(g) * b_floats);
+    });
   }
+  parallel_for(team, gemms * tiles, [&](int64_t i) {
+    const size_t g = static_cast<size_t>(i / tiles);
+    plan.compute_tile(i % tiles, packed_a + g * a_floats, packed_b + static_cast<size_t>(s.b_index[g]) * b_floats,
+                      y + static_cast<int64_t>(g) * plan.m() * s.n, s.n, ep);
+  });
 }
 
 // bf16 above float32: its kernels support a node only at Precision::kBf16.

@@ -6,6 +6,7 @@
 #include <new>
 
 #include "omni/kernels/half.h"
+#include "omni/kernels/parallel_for.h"
 #include "sgemm_microkernels.h"
 
 namespace omni::kernels::gemm {
@@ -281,19 +282,9 @@ void sgemm(const SgemmPlan& plan, MatrixView a, const float* a_packed, MatrixVie
   const float* pa = a_packed ? a_packed : a_buffer;
   const float* pb = b_packed ? b_packed : b_buffer;
   const int team = plan.small() ? 1 : threads;
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
-    if (a_buffer) {
-#pragma omp for schedule(static)
-      for (int64_t p = 0; p < plan.a_panels(); ++p) plan.pack_a_panel(a, p, a_buffer);
-    }
-    if (b_buffer) {
-#pragma omp for schedule(static)
-      for (int64_t q = 0; q < plan.b_panels(); ++q) plan.pack_b_panel(b, q, b_buffer);
-    }
-#pragma omp for schedule(static)
-    for (int64_t t = 0; t < plan.tiles(); ++t) plan.compute_tile(t, pa, pb, c, ldc, epilogue);
-  }
+  if (a_buffer) parallel_for(team, plan.a_panels(), [&](int64_t p) { plan.pack_a_panel(a, p, a_buffer); });
+  if (b_buffer) parallel_for(team, plan.b_panels(), [&](int64_t q) { plan.pack_b_panel(b, q, b_buffer); });
+  parallel_for(team, plan.tiles(), [&](int64_t t) { plan.compute_tile(t, pa, pb, c, ldc, epilogue); });
 }
 
 AlignedFloats::AlignedFloats(size_t count) : size_(count) {

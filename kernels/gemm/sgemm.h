@@ -186,7 +186,7 @@ class SgemmPlan {
 };
 
 // One GEMM from strided or packed operands, packing what is not packed yet and splitting the
-// tiles over `threads` OpenMP threads. `a_packed`/`b_packed` are prepacked operands (then the
+// tiles over `threads` threads (parallel_for). `a_packed`/`b_packed` are prepacked operands (then the
 // view is unused) or null; `scratch` holds what is packed here: at least
 // (a_packed ? 0 : packed_a_floats()) + (b_packed ? 0 : packed_b_floats()) floats, 64-byte aligned.
 void sgemm(const SgemmPlan& plan, MatrixView a, const float* a_packed, MatrixView b, const float* b_packed, float* c,

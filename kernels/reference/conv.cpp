@@ -6,6 +6,7 @@
 #include <array>
 
 #include "omni/graph/spatial.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -72,8 +73,7 @@ void run_conv(const RunContext& ctx) {
   const int64_t group_filters = s.filters / s.group;
   const int64_t planes = s.batch * s.filters;
 
-#pragma omp parallel for num_threads(ctx.threads) schedule(static)
-  for (int64_t plane = 0; plane < planes; ++plane) {
+  parallel_for(ctx.threads, planes, [&](int64_t plane) {
     const int64_t n = plane / s.filters;
     const int64_t m = plane % s.filters;
     const float* x_group = x + (n * s.channels + m / group_filters * group_channels) * in_plane;
@@ -104,7 +104,7 @@ void run_conv(const RunContext& ctx) {
         }
       }
     }
-  }
+  });
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // fixed in prepare(). Threads split the rows, which keeps results identical for any count.
 #include <algorithm>
 
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -50,8 +51,7 @@ void run_gemm(const RunContext& ctx) {
   const float* c = s.has_c ? ctx.inputs[2].as<const float>() : nullptr;
   float* y = ctx.outputs[0].as<float>();
 
-#pragma omp parallel for num_threads(ctx.threads) schedule(static)
-  for (int64_t m = 0; m < s.m; ++m) {
+  parallel_for(ctx.threads, s.m, [&](int64_t m) {
     float* y_row = y + m * s.n;
     std::fill(y_row, y_row + s.n, 0.0f);
     for (int64_t k = 0; k < s.k; ++k) {
@@ -61,7 +61,7 @@ void run_gemm(const RunContext& ctx) {
     for (int64_t n = 0; n < s.n; ++n) {
       y_row[n] = c ? s.alpha * y_row[n] + s.beta * c[m * s.c_m + n * s.c_n] : s.alpha * y_row[n];
     }
-  }
+  });
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // hence the result are the same for any thread count. Batch offsets are computed in prepare().
 #include <algorithm>
 
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -64,8 +65,7 @@ void run_matmul(const RunContext& ctx) {
   float* y = ctx.outputs[0].as<float>();
   const int64_t rows = static_cast<int64_t>(s.a_offset.size()) * s.m;
 
-#pragma omp parallel for num_threads(ctx.threads) schedule(static)
-  for (int64_t r = 0; r < rows; ++r) {
+  parallel_for(ctx.threads, rows, [&](int64_t r) {
     const int64_t batch = r / s.m;
     const float* a_row = a + s.a_offset[batch] + (r % s.m) * s.k;
     const float* b_matrix = b + s.b_offset[batch];
@@ -76,7 +76,7 @@ void run_matmul(const RunContext& ctx) {
       const float* b_row = b_matrix + k * s.n;
       for (int64_t n = 0; n < s.n; ++n) y_row[n] += a_mk * b_row[n];
     }
-  }
+  });
 }
 
 }  // namespace

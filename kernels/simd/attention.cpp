@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "omni/kernels/broadcast.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels::simd {
@@ -90,25 +91,20 @@ void run_attention(const RunContext& ctx) {
   const double flops =
       4.0 * static_cast<double>(heads * s.seq_q * s.seq_k) * static_cast<double>(s.key_dim + s.value_dim);
   const int team = flops < 1e6 ? 1 : ctx.threads;
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
-    // K^T row d of head (n, h): the keys' dim d, then zeros to the whole tile.
-#pragma omp for schedule(static)
-    for (int64_t row = 0; row < heads * s.key_dim; ++row) {
-      const int64_t b = row / s.key_dim, d = row % s.key_dim;
-      const int64_t n = b / s.heads, h = b % s.heads;
-      float* out = kt + b * head_floats + d * s.kt_stride;
-      const float* in = k + n * qk_row + h * s.key_dim + d;
-      for (int64_t j = 0; j < s.seq_k; ++j) out[j] = in[j * s.batch * qk_row];
-      std::fill(out + s.seq_k, out + s.kt_stride, 0.0f);
-    }
-#pragma omp for schedule(static)
-    for (int64_t task = 0; task < heads * st.query_tiles; ++task) {
-      const int64_t b = task / st.query_tiles, i0 = task % st.query_tiles * kQueryTile;
-      st.ops->query_tile(s, q, kt + b * head_floats, v, y, b / s.heads, b % s.heads, i0,
-                         std::min(kQueryTile, s.seq_q - i0));
-    }
-  }
+  // K^T row d of head (n, h): the keys' dim d, then zeros to the whole tile.
+  parallel_for(team, heads * s.key_dim, [&](int64_t row) {
+    const int64_t b = row / s.key_dim, d = row % s.key_dim;
+    const int64_t n = b / s.heads, h = b % s.heads;
+    float* out = kt + b * head_floats + d * s.kt_stride;
+    const float* in = k + n * qk_row + h * s.key_dim + d;
+    for (int64_t j = 0; j < s.seq_k; ++j) out[j] = in[j * s.batch * qk_row];
+    std::fill(out + s.seq_k, out + s.kt_stride, 0.0f);
+  });
+  parallel_for(team, heads * st.query_tiles, [&](int64_t task) {
+    const int64_t b = task / st.query_tiles, i0 = task % st.query_tiles * kQueryTile;
+    st.ops->query_tile(s, q, kt + b * head_floats, v, y, b / s.heads, b % s.heads, i0,
+                       std::min(kQueryTile, s.seq_q - i0));
+  });
 }
 
 constexpr int kSimdPriority = 10;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "omni/kernels/broadcast.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels::simd {
@@ -100,11 +101,10 @@ template <class Row>
 void for_each_chunk(const RowLayout& l, int threads, Row&& row) {
   const int64_t chunks = l.length == 0 ? 0 : (l.length + kChunk - 1) / kChunk;
   const int team = l.rows * l.length < kSmallWork ? 1 : threads;
-#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
-  for (int64_t t = 0; t < l.rows * chunks; ++t) {
+  parallel_for(team, l.rows * chunks, [&](int64_t t) {
     const int64_t r = t / chunks, start = t % chunks * kChunk;
     row(r, start, std::min(kChunk, l.length - start));
-  }
+  });
 }
 
 bool all_float(const PrepareContext& ctx) {

@@ -5,6 +5,7 @@
 // the whole normalized size; Softmax along any axis but the last; BatchNorm's training mode.
 #include "simd/norm.h"
 
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels::simd {
@@ -48,8 +49,7 @@ constexpr int64_t kSmallWork = 32768;
 template <class Body>
 void for_each_row(const SimdNormState& s, const RunContext& ctx, Body&& body) {
   const int team = s.rows * s.size < kSmallWork ? 1 : ctx.threads;
-#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
-  for (int64_t r = 0; r < s.rows; ++r) body(r);
+  parallel_for(team, s.rows, body);
 }
 
 int64_t axis_of(const PrepareContext& ctx) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "omni/graph/spatial.h"
+#include "omni/kernels/parallel_for.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels::simd {
@@ -100,8 +101,7 @@ void run_pool(const RunContext& ctx) {
   // Too little work for a second thread: one small plane set.
   const bool small = s.planes * s.plane_in < 16384;
   const int team = small ? 1 : ctx.threads;
-#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
-  for (int64_t p = 0; p < s.planes; ++p) {
+  parallel_for(team, s.planes, [&](int64_t p) {
     const float* xp = x + p * s.plane_in;
     float* yp = y + p * s.plane_out;
     switch (s.pool) {
@@ -118,7 +118,7 @@ void run_pool(const RunContext& ctx) {
         *yp = s.ops->global_average(xp, s.plane_in);
         break;
     }
-  }
+  });
 }
 
 constexpr int kSimdPriority = 10;

@@ -323,8 +323,8 @@ CaseResult run_case(const fs::path& case_dir, const Options& options) {
 }
 
 // One-time work the children would otherwise each repeat: ONNX's op schema registry is built
-// on first use, protobuf's descriptors too. (No Session here: OpenMP must not start threads
-// in the parent of fork().)
+// on first use, protobuf's descriptors too. (No Session here: the kernels' thread pool must not
+// start threads in the parent of fork().)
 void warm_up_converter() {
   onnx::ModelProto model;
   model.set_ir_version(8);

@@ -3,7 +3,7 @@
 //   #include "omni/omni.h"
 //
 //   omni::SessionOptions options;
-//   options.threads = 2;                                   // OpenMP threads for run()
+//   options.threads = 2;                                   // threads for run() (kernels/parallel_for.h)
 //   omni::Session session = omni::Session::load("policy.omni", options);
 //   //   load = mmap + verify the file, infer shapes, pick a kernel per node,
 //   //   prepack weights, plan one arena. Everything expensive happens here, once.

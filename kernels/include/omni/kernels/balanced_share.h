@@ -1,6 +1,6 @@
-// Which of a loop's tasks one thread runs, when tasks of unequal cost are cut into contiguous
-// runs of about equal cost (OpenMP's schedule(static) cuts by count, and a loop whose last
-// panel holds 4 tiles of 32 then leaves one thread most of the work).
+// Which of a loop's tasks one thread starts on, when tasks of unequal cost are cut into
+// contiguous runs of about equal cost (a cut by count gives one thread most of the work in a
+// loop whose last panel holds 4 tiles of 32). parallel_for_balanced (parallel_for.h) uses it.
 //
 // Contiguous runs keep a thread on the data it produced in the loop before (writing cache
 // lines another core holds is ~10x slower than writing one's own on the machines we measure).

@@ -116,9 +116,25 @@ uint32_t bf16_pair_word(float even, float odd) {
          static_cast<uint32_t>(BFloat16::from_float(odd).bits) << 16;
 }
 
+// The most k steps of one K block (the bf16 kernels' kc).
+constexpr int64_t kMaxRowPairSteps = 512;
+
 void pack_bf16_pairs(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
                      int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width, float* out) {
   auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };
+  if (k_stride == 1 && line_stride != 1 && steps <= kMaxRowPairSteps) {
+    // A line's k are contiguous (a row-major A): each line's words in the kernel's vectors,
+    // then spread over the steps.
+    float words[kMaxRowPairSteps];
+    const int64_t k0 = 2 * first_step;
+    const size_t floats = static_cast<size_t>(std::min(2 * steps, k - k0));
+    for (int64_t l = 0; l < count; ++l) {
+      kernel.pack_row_pairs(base + l * line_stride + k0, floats, static_cast<size_t>(steps), words);
+      for (int64_t step = 0; step < steps; ++step) std::memcpy(out + step * width + l, words + step, sizeof(float));
+    }
+    for (int64_t step = 0; step < steps; ++step) std::fill(out + step * width + count, out + (step + 1) * width, 0.0f);
+    return;
+  }
   for (int64_t step = 0; step < steps; ++step, out += width) {
     const int64_t k0 = 2 * (first_step + step);
     const float* even = base + k0 * k_stride;

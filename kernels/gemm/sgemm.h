@@ -88,6 +88,9 @@ struct SgemmMicroKernelInfo {
   // BFloat16::from_float's roundings, even in the low half) at out, in the ISA's vectors: the
   // packers' inner loop.
   void (*pack_pairs)(const float* even, const float* odd, size_t n, float* out) = nullptr;
+  // And one float32 row along k: n words, the pairs (in[2i], in[2i + 1]), in[j] = 0 for
+  // j >= floats (floats >= 2n - 1), at out.
+  void (*pack_row_pairs)(const float* in, size_t floats, size_t n, float* out) = nullptr;
   // Time per (padded) row of C relative to the ISA's fastest kernel, measured: picks between
   // the kernels of one ISA by how much of their tile M fills.
   float row_cost = 1.0f;

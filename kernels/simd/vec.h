@@ -20,11 +20,12 @@
 // The bf16 GEMM's packed words (32 bits: the bfloat16 pair of one k step, k even in the low
 // half): x86 structs have Words, load_words(p) (kLanes words, p aligned), broadcast_word(p)
 // (the word at p in every lane), and low_bf16(w) / high_bf16(w), the lanes' pairs widened to
-// float32 (exact: a bfloat16 is a float32's top half), bf16_pairs(even, odd) (the words of the
-// lanes' pairs, each rounded as BFloat16::from_float: to nearest even, a NaN quieted with its
-// payload's top bits) and from_words(w) (the same bits as a Vec). Bf16PairsWidened<V> and
-// Avx512Bf16Pairs, at the end, are the bf16 operand policies; store_bf16_pairs<V> packs two
-// float32 rows of k.
+// float32 (exact: a bfloat16 is a float32's top half), bf16_bits(v) (each lane rounded as
+// BFloat16::from_float: to nearest even, a NaN quieted with its payload's top bits; in the
+// lane's low half), bf16_pairs(even, odd) (the words of the lanes' pairs), narrow_words(a, b)
+// (the low halves of a's lanes then b's, two to a word) and from_words(w) (the same bits as a
+// Vec). Bf16PairsWidened<V> and Avx512Bf16Pairs, at the end, are the bf16 operand policies;
+// store_bf16_pairs<V> packs two float32 rows of k, store_bf16_row_pairs<V> one row along k.
 //
 // Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
 // function compiled with wider ISA flags can be merged into a narrower file by the linker.
@@ -99,6 +100,9 @@ struct Avx2 {
   }
   static Words bf16_pairs(Vec even, Vec odd) {
     return _mm256_or_si256(bf16_bits(even), _mm256_slli_epi32(bf16_bits(odd), 16));
+  }
+  static Words narrow_words(Words a, Words b) {  // a's low halves, then b's, two to a word
+    return _mm256_permute4x64_epi64(_mm256_packus_epi32(a, b), 0xd8);
   }
   static Vec from_words(Words w) { return _mm256_castsi256_ps(w); }
   static Vec floor(Vec a) { return _mm256_floor_ps(a); }
@@ -178,6 +182,11 @@ struct Avx512 {
   }
   static Words bf16_pairs(Vec even, Vec odd) {
     return _mm512_maskz_or_epi32(kAll, bf16_bits(even), _mm512_maskz_slli_epi32(kAll, bf16_bits(odd), 16));
+  }
+  static Words narrow_words(Words a, Words b) {  // a's low halves, then b's, two to a word
+    const __m512i zero = _mm512_setzero_si512();
+    const __m512i low = _mm512_mask_inserti64x4(zero, 0xff, zero, _mm512_maskz_cvtepi32_epi16(kAll, a), 0);
+    return _mm512_mask_inserti64x4(low, 0xff, low, _mm512_maskz_cvtepi32_epi16(kAll, b), 1);
   }
   static Vec from_words(Words w) { return _mm512_castsi512_ps(w); }
   // Masked or zero-masked forms throughout: GCC 12's plain ones start from an undefined
@@ -290,6 +299,25 @@ inline void store_bf16_pairs(const float* even, const float* odd, size_t n, floa
   if (i < n) {
     const auto words = V::bf16_pairs(V::load_partial(even + i, n - i), V::load_partial(odd + i, n - i));
     V::store_partial(out + i, V::from_words(words), n - i);
+  }
+}
+
+// The bf16 GEMM's packing of one float32 row along k: n words, the pairs (in[2i], in[2i + 1])
+// with in[j] = 0 for j >= floats (floats >= 2n - 1: an odd K's last pair), at out.
+template <class V>
+inline void store_bf16_row_pairs(const float* in, size_t floats, size_t n, float* out) {
+  constexpr size_t kLanes = V::kLanes;
+  auto load = [&](size_t at) {  // kLanes floats from in + at, zeros past `floats`
+    if (at + kLanes <= floats) return V::loadu(in + at);
+    return at < floats ? V::load_partial(in + at, floats - at) : V::zero();
+  };
+  for (size_t i = 0; i < n; i += kLanes) {
+    const auto words = V::narrow_words(V::bf16_bits(load(2 * i)), V::bf16_bits(load(2 * i + kLanes)));
+    if (i + kLanes <= n) {
+      V::storeu(out + i, V::from_words(words));
+    } else {
+      V::store_partial(out + i, V::from_words(words), n - i);
+    }
   }
 }
 #endif

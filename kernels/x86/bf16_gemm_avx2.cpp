@@ -24,6 +24,7 @@ extern const SgemmMicroKernelInfo bf16_gemm_4x16_avx2{.name = "bf16_gemm_4x16_av
                                                       .mc = 96,
                                                       .nc = 192,
                                                       .run = run_4x16,
-                                                      .pack_pairs = simd::store_bf16_pairs<simd::Avx2>};
+                                                      .pack_pairs = simd::store_bf16_pairs<simd::Avx2>,
+                                                      .pack_row_pairs = simd::store_bf16_row_pairs<simd::Avx2>};
 
 }  // namespace omni::kernels::gemm

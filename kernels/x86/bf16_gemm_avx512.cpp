@@ -25,6 +25,7 @@ extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512{.name = "bf16_gemm_12x3
                                                          .nc = 256,
                                                          .run = run_12x32,
                                                          .pack_pairs = simd::store_bf16_pairs<simd::Avx512>,
+                                                         .pack_row_pairs = simd::store_bf16_row_pairs<simd::Avx512>,
                                                          .row_cost = 2.0f};
 
 }  // namespace omni::kernels::gemm

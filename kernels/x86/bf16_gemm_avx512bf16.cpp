@@ -26,6 +26,7 @@ extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512bf16{.name = "bf16_gemm_
                                                              .mc = 240,
                                                              .nc = 256,
                                                              .run = run_12x32,
-                                                             .pack_pairs = simd::store_bf16_pairs<simd::Avx512>};
+                                                             .pack_pairs = simd::store_bf16_pairs<simd::Avx512>,
+                                                             .pack_row_pairs = simd::store_bf16_row_pairs<simd::Avx512>};
 
 }  // namespace omni::kernels::gemm

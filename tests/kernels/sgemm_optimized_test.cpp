@@ -13,6 +13,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "gemm/sgemm.h"
@@ -157,11 +158,10 @@ TEST(Sgemm, Bf16RoundsOperandsToNearestEven) {
   }
 }
 
-TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
-  // Every bf16 kernel's vector packing against BFloat16::from_float, bit for bit: ties both
-  // ways, values that round up into the next binade and to inf, signed zeros,
-  // denormals, infinities, NaNs with payloads in the low bits only, and random values; at every
-  // length up to three vectors, so whole vectors and every partial tail are used.
+// Values that test a bf16 rounding bit for bit against BFloat16::from_float: ties both ways,
+// values that round up into the next binade and to inf, signed zeros, denormals, infinities,
+// NaNs with payloads in the low bits only, then random values; as (even, odd) pairs.
+std::pair<std::vector<float>, std::vector<float>> bf16_rounding_cases() {
   std::vector<float> specials = {0.0f, -0.0f, 1.0f + 0x1p-8f, 1.0f + 0x1p-8f + 0x1p-7f, 1.0f + 0x1p-8f + 0x1p-9f,
                                  0x1.fffffep0f, 3.4028235e38f, -3.4028235e38f, 1e-40f, -1e-45f,
                                  std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
@@ -172,6 +172,18 @@ TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
   std::vector<float> even = specials, odd(specials.rbegin(), specials.rend());
   even.insert(even.end(), random.begin(), random.begin() + 128);
   odd.insert(odd.end(), random.begin() + 128, random.end());
+  return {even, odd};
+}
+
+uint32_t bf16_word(float even, float odd) {
+  return static_cast<uint32_t>(BFloat16::from_float(even).bits) |
+         static_cast<uint32_t>(BFloat16::from_float(odd).bits) << 16;
+}
+
+TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
+  // Every bf16 kernel's vector packing of two rows of k, at every length up to three vectors,
+  // so whole vectors and every partial tail are used.
+  const auto [even, odd] = bf16_rounding_cases();
   for (const SgemmMicroKernelInfo* uk : runnable_microkernels()) {
     if (uk->operands != PackedOperands::kBf16Pairs) continue;
     ASSERT_NE(uk->pack_pairs, nullptr) << uk->name;
@@ -180,12 +192,38 @@ TEST(Sgemm, Bf16PackingInVectorsRoundsAsTheScalarRule) {
         std::vector<float> out(n + 1, 12345.0f);
         uk->pack_pairs(even.data() + offset, odd.data() + offset, n, out.data());
         for (size_t i = 0; i < n; ++i) {
-          const uint32_t want = static_cast<uint32_t>(BFloat16::from_float(even[offset + i]).bits) |
-                                static_cast<uint32_t>(BFloat16::from_float(odd[offset + i]).bits) << 16;
-          ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), want)
+          ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), bf16_word(even[offset + i], odd[offset + i]))
               << uk->name << " n " << n << " word " << i << ": " << even[offset + i] << ", " << odd[offset + i];
         }
         EXPECT_EQ(out[n], 12345.0f) << uk->name << " wrote past " << n << " words";
+      }
+    }
+  }
+}
+
+TEST(Sgemm, Bf16RowPackingInVectorsRoundsAsTheScalarRule) {
+  // The same for one row along k (pairs of neighbours), with an even and an odd number of
+  // floats (the last pair's second value then zero), never reading or writing past them.
+  const auto [even, odd] = bf16_rounding_cases();
+  std::vector<float> row;
+  for (size_t i = 0; i < even.size(); ++i) row.insert(row.end(), {even[i], odd[i]});
+  for (const SgemmMicroKernelInfo* uk : runnable_microkernels()) {
+    if (uk->operands != PackedOperands::kBf16Pairs) continue;
+    ASSERT_NE(uk->pack_row_pairs, nullptr) << uk->name;
+    for (size_t offset : {size_t{0}, size_t{40}, size_t{90}}) {
+      for (size_t n = 1; n <= 48; ++n) {
+        for (size_t floats : {2 * n, 2 * n - 1}) {
+          // Exactly `floats` values on the heap: AddressSanitizer reports a plain read past them.
+          const std::vector<float> in(row.begin() + 2 * offset, row.begin() + 2 * offset + floats);
+          std::vector<float> out(n + 1, 12345.0f);
+          uk->pack_row_pairs(in.data(), floats, n, out.data());
+          for (size_t i = 0; i < n; ++i) {
+            const float second = 2 * i + 1 < floats ? in[2 * i + 1] : 0.0f;
+            ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), bf16_word(in[2 * i], second))
+                << uk->name << " n " << n << " floats " << floats << " word " << i;
+          }
+          EXPECT_EQ(out[n], 12345.0f) << uk->name << " wrote past " << n << " words";
+        }
       }
     }
   }

@@ -9,6 +9,7 @@ rounds of the per-round medians. Before timing, each model is run once by every 
 """
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -282,6 +283,8 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--no-check", action="store_true")
     ap.add_argument("--no-pin", dest="pin", action="store_false", help="leave the peers to the scheduler (no taskset)")
+    ap.add_argument("--busy", type=int, default=0,
+                    help="keep N busy-looping processes running while timing (a busy machine; unpinned)")
     ap.add_argument("--omni-run", default="")
     ap.add_argument("--opencv-bench", default="")
     ap.add_argument("--ort-dir", default="")
@@ -311,7 +314,7 @@ def main(argv=None):
                "environment": {k: os.environ[k] for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "OMP_PROC_BIND")
                                if k in os.environ},
                "settings": {"runs": args.runs, "torch_runs_policy": args.torch_runs, "rounds": args.rounds, "pinned": args.pin,
-                            "threads": threads, "peers": peers},
+                            "busy": args.busy, "threads": threads, "peers": peers},
                "checks": {}, "timings": []}
     if not args.no_check:
         for model in models:
@@ -320,9 +323,10 @@ def main(argv=None):
             for p, r in results["checks"][model]["peers"].items():
                 print(f"  {p:6s} " + (f"max abs diff {r['max_abs_diff']:.3g} (max |ORT| {r['max_abs_ref']:.3g})"
                                      if "max_abs_diff" in r else r["status"]), flush=True)
-    for model in models:
-        for t in threads:
-            results["timings"].append({"model": model, "threads": t, "peers": b.time_model(model, t, peers)})
+    with busy_processes(args.busy):
+        for model in models:
+            for t in threads:
+                results["timings"].append({"model": model, "threads": t, "peers": b.time_model(model, t, peers)})
     results["machine"]["loadavg_end"] = os.getloadavg()[0]
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "results.json"), "w") as f:
@@ -333,6 +337,18 @@ def main(argv=None):
     print("\n" + md)
     print(f"wrote {args.out}/table.md and {args.out}/results.json")
     return 0
+
+
+@contextlib.contextmanager
+def busy_processes(count):
+    """`count` processes that spin on a core each until the block ends: a busy machine."""
+    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
+    try:
+        yield
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
 
 
 def render(results, peers):
@@ -346,7 +362,9 @@ def render(results, peers):
           f"OpenMP environment: {env}. Median of {st['rounds']} "
           f"alternating rounds, each the median of {st['runs']} runs"
           f"{torch_note}; " + ("every peer pinned to cores 0 ... threads - 1 (taskset) where it can be"
-                               if st.get("pinned", True) else "no pinning (--no-pin)") + ".\n\n"
+                               if st.get("pinned", True) else "no pinning (--no-pin)") +
+          (f"; {st['busy']} busy-looping process(es) running beside the peers while timed (--busy)"
+           if st.get("busy") else "") + ".\n\n"
           f"### Latency (median ms)\n\n{timing}\n\n### Best run (min ms over all rounds; less sensitive to a busy machine)\n\n"
           f"{best}\n\n" + (f"### Precision\n\n{precision}\n\n" if precision else "") +
           f"### Memory\n\n{mem}\n\n### Correctness\n\n{chk}\n")

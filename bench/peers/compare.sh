@@ -31,6 +31,8 @@ options:
   --smoke           CI mode: resnet18, 1 thread, 2 runs, 1 round (no timing is judged)
   --no-check        skip the output comparison
   --no-pin          leave every peer to the scheduler (default: taskset to cores 0 ... threads - 1)
+  --busy N          keep N busy-looping processes running while timing: how each peer copes with a
+                    busy machine (use with --no-pin; default 0)
   --build-dir DIR   CMake build folder with bin/omni-run, bin/omni-convert, bench/opencv_dnn_bench
                     (default build; built there with cmake --build unless --no-build)
   --no-build        do not run cmake --build
@@ -42,7 +44,7 @@ EOF
 }
 
 RUNS=20 ROUNDS=3 THREADS="1 2" MODELS="resnet18 policy_240x320 policy_480x640" PEERS="ours ort torch opencv" PRECISIONS="fp32"
-TORCH_RUNS=3 CHECK=1 PIN=1 BUILD_DIR="$ROOT/build" DO_BUILD=1 MODELS_DIR="" ORT_DIR="$ROOT/build/peers" OUT=""
+TORCH_RUNS=3 CHECK=1 PIN=1 BUSY=0 BUILD_DIR="$ROOT/build" DO_BUILD=1 MODELS_DIR="" ORT_DIR="$ROOT/build/peers" OUT=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --runs) RUNS="$2"; shift 2 ;;
@@ -55,6 +57,7 @@ while [[ $# -gt 0 ]]; do
     --smoke) MODELS="resnet18" THREADS="1" RUNS=2 ROUNDS=1 TORCH_RUNS=1; shift ;;
     --no-check) CHECK=0; shift ;;
     --no-pin) PIN=0; shift ;;
+    --busy) BUSY="$2"; shift 2 ;;
     --build-dir) BUILD_DIR="$(realpath -m "$2")"; shift 2 ;;
     --no-build) DO_BUILD=0; shift ;;
     --models-dir) MODELS_DIR="$(realpath -m "$2")"; shift 2 ;;
@@ -125,4 +128,5 @@ args=(--models-dir "$MODELS_DIR" --models "$MODELS" --threads "$THREADS" --peers
 [[ -n "$OPENCV_BENCH" ]] && args+=(--opencv-bench "$OPENCV_BENCH")
 [[ $CHECK == 0 ]] && args+=(--no-check)
 [[ $PIN == 0 ]] && args+=(--no-pin)
+[[ $BUSY != 0 ]] && args+=(--busy "$BUSY")
 exec "$PY" "$HERE/compare.py" "${args[@]}"

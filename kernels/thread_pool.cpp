@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <climits>
+#include <system_error>
 #include <thread>
 
 #include "omni/kernels/parallel_for.h"
@@ -57,7 +58,13 @@ class Pool {
 
   // The caller holds the pool (try_acquire).
   void run(int runners, int64_t count, const int64_t* bounds, TaskFn fn, void* context) {
-    for (; workers_ < runners - 1; ++workers_) std::thread(&Pool::work_forever, this, workers_ + 1).detach();
+    for (; workers_ < runners - 1; ++workers_) {
+      try {
+        std::thread(&Pool::work_forever, this, workers_ + 1).detach();
+      } catch (const std::system_error&) {
+        break;  // no more threads to be had: fewer runners, the shares of the rest taken as usual
+      }
+    }
     // No worker is inside the pool now (the last call waited for all to leave), so these
     // writes race with nobody; the ticket's store publishes them.
     fn_ = fn;

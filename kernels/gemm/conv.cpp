@@ -65,6 +65,12 @@ std::vector<WindowAxis> conv_axes(const PrepareContext& ctx) {
 using PackPanelFn = void (*)(const ConvGemmState&, const float*, int64_t, float*);
 PackPanelFn im2col_packer(int width, int64_t stride, PackedOperands operands);
 
+// bf16 packs each column of the im2col matrix as pairs, a cost per column that the GEMM
+// repays over the filters: with fewer than this many filters, bf16 is the slower (measured, 1
+// thread: the demo policy's convs with 4 to 32 filters 11-72% slower than float32; the 3x240x320
+// policy's with 64 and 128 filters 9-42% faster).
+constexpr int64_t kMinBf16Filters = 64;
+
 bool supports_conv_gemm(const PrepareContext& ctx, Isa isa, PackedOperands operands) {
   const gemm::SgemmMicroKernelInfo* uk = gemm::gemm_microkernel(isa, operands, 1);
   if (ctx.isa() != isa || !uk || !gemm::serves(operands, ctx.precision()) || !im2col_packer(uk->nr, 1, operands)) {
@@ -73,6 +79,7 @@ bool supports_conv_gemm(const PrepareContext& ctx, Isa isa, PackedOperands opera
   const graph::Shape& x = ctx.input(0).shape;
   if (x.size() != 3 && x.size() != 4) return false;
   if (ctx.input(0).dtype != DType::kFloat32 || !ctx.input(1).is_constant()) return false;
+  if (operands == PackedOperands::kBf16Pairs && ctx.input(1).shape.at(0) < kMinBf16Filters) return false;
   if (ctx.node().attr_int("group", 1) != 1) return false;
   if (ctx.node().op == "FusedConv") {
     const std::string activation = ctx.node().attr_string("activation", "");

@@ -178,23 +178,46 @@ TEST(ConvOptimized, Bf16) {
 #endif
   const auto bf16 = kernels::Precision::kBf16;
   // The stem (K = 147, odd: the last pair's second half is padding), 3x3/2, several K blocks,
-  // 1x1 with a residual, 1x1/2, pixel rows, and an odd K of 27.
-  expect_case({.c = 3, .h = 32, .w = 32, .m = 16, .kh = 7, .kw = 7, .stride_h = 2, .stride_w = 2, .pad_top = 3,
+  // 1x1 with a residual, 1x1/2, pixel rows, and an odd K of 27; at 64 filters or more (fewer
+  // stay float32: the test below).
+  expect_case({.c = 3, .h = 32, .w = 32, .m = 64, .kh = 7, .kw = 7, .stride_h = 2, .stride_w = 2, .pad_top = 3,
                .pad_left = 3, .pad_bottom = 3, .pad_right = 3, .relu = true},
               1, bf16);
-  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .stride_h = 2, .stride_w = 2, .relu = true}, 4, bf16);
-  expect_case({.c = 64, .h = 6, .w = 6, .m = 16, .residual = true}, 7, bf16);
-  expect_case({.c = 32, .h = 7, .w = 7, .m = 24, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 67, .stride_h = 2, .stride_w = 2, .relu = true}, 4, bf16);
+  expect_case({.c = 64, .h = 6, .w = 6, .m = 70, .residual = true}, 7, bf16);
+  expect_case({.c = 32, .h = 7, .w = 7, .m = 88, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
                .pad_right = 0, .residual = true, .relu = true},
               6, bf16);
-  expect_case({.c = 16, .h = 14, .w = 14, .m = 32, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
+  expect_case({.c = 16, .h = 14, .w = 14, .m = 96, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
                .pad_left = 0, .pad_bottom = 0, .pad_right = 0},
               5, bf16);
   expect_case({.c = 64, .h = 7, .w = 7, .m = 64, .residual = true, .relu = true}, 31, bf16);
   expect_case({.n = 2, .c = 64, .h = 14, .w = 14, .m = 64, .stride_h = 2, .stride_w = 2, .residual = true}, 33, bf16);
-  expect_case({.c = 3, .h = 5, .w = 11, .m = 13}, 8, bf16);
+  expect_case({.c = 3, .h = 5, .w = 11, .m = 77}, 8, bf16);
   std::mt19937 rng(43);
-  for (int i = 0; i < 20; ++i) expect_case(random_case(rng), 2000 + static_cast<uint32_t>(i) * 10, bf16);
+  for (int i = 0; i < 20; ++i) {
+    ConvCase c = random_case(rng);
+    c.m += 63;  // 64 ... 103 filters
+    expect_case(c, 2000 + static_cast<uint32_t>(i) * 10, bf16);
+  }
+}
+
+TEST(ConvOptimized, Bf16LeavesConvsWithFewFiltersToFloat32) {
+  // Below 64 filters packing the columns as pairs costs more than bf16 saves: float32 runs.
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "bf16 kernels are x86's";
+#endif
+  for (Isa isa : optimized_isas()) {
+    ScopedIsaCap cap(isa);
+    for (int64_t m : {1, 32, 63}) {
+      const NodeCase c = make_case({.c = 16, .h = 14, .w = 14, .m = m}, 3);
+      EXPECT_NE(chosen_kernel(c, kernels::Precision::kBf16).find("f32_im2col"), std::string::npos)
+          << "M" << m << ": " << chosen_kernel(c, kernels::Precision::kBf16);
+    }
+    const NodeCase wide = make_case({.c = 16, .h = 14, .w = 14, .m = 64}, 3);
+    EXPECT_NE(chosen_kernel(wide, kernels::Precision::kBf16).find("bf16_im2col"), std::string::npos)
+        << chosen_kernel(wide, kernels::Precision::kBf16);
+  }
 }
 
 TEST(ConvOptimized, UnsupportedCasesStayWithTheReference) {

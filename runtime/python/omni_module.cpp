@@ -215,7 +215,8 @@ Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, i
   precision: None (the default: each layer's from the model file, float32 unless
     omni-convert --precision lowered it), "fp32", or "bf16": Gemm, MatMul and the GEMM
     convolutions (im2col, 1x1) but the output heads multiply operands rounded to bfloat16 and
-    sum in float32; every other op (Winograd convolutions included) stays float32.
+    sum in float32; every other op (Winograd convolutions and convolutions of fewer than 64
+    filters included) stays float32.
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.
   isa: the best instruction set the kernels may use ("avx512", "avx2", "neon",

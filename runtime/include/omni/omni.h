@@ -128,9 +128,9 @@ struct SessionOptions {
   kernels::Isa max_isa = kernels::Isa::kAvx512;
   // The arithmetic of Gemm, MatMul and the GEMM convolutions (im2col, 1x1;
   // omni/kernels/precision.h): kBf16 rounds their operands to bfloat16 and sums in float32;
-  // every other op (Winograd convolutions included) stays float32. Unset: each layer at the
-  // precision the model file gives it (omni-convert --precision; float32 unless chosen lower).
-  // Set: every layer at this one.
+  // every other op (Winograd convolutions and those of fewer than 64 filters included) stays
+  // float32. Unset: each layer at the precision the model file gives it (omni-convert
+  // --precision; float32 unless chosen lower). Set: every layer at this one.
   std::optional<kernels::Precision> precision;
   // With `precision` set below float32: the output heads (the last layers before a graph
   // output, whose rounding reaches the outputs unaveraged; runtime/src/precision_plan.h) stay

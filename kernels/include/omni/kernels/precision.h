@@ -8,7 +8,8 @@
 //             an FMA per instruction; on other x86 CPUs the same products through float32 FMAs
 //             (correct, not faster). Where no bf16 kernel exists (aarch64, the reference
 //             kernels) the node runs in float32.
-// Other ops (Winograd convolutions, attention, norms) compute in float32 either way.
+// Other ops (Winograd convolutions, convolutions of fewer than 64 filters, attention, norms)
+// compute in float32 either way.
 #pragma once
 
 #include <optional>

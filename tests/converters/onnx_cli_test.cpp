@@ -173,11 +173,34 @@ TEST_F(OnnxCli, PrecisionBf16StoresTheLayersBelowTheHeadAndReportsTheirAccuracy)
   const Result r = convert(in.string() + " -o " + out.string() + " --precision bf16");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("precision: bf16: 1 of 2 layers in bf16 (float32: 1 output head)"), std::string::npos) << r.out;
+#if defined(__x86_64__)  // the body's Gemm has a bf16 kernel here
+  EXPECT_EQ(r.out.find("run float32 here"), std::string::npos) << r.out;
+#endif
   EXPECT_NE(r.out.find("on 4 random inputs (standard normal, seed 0)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("output y: max |error| "), std::string::npos) << r.out;
   const graph::Graph g = graph::read_model_file(out.string());
   EXPECT_EQ(precision_of(g, "body"), "bfloat16");
   EXPECT_EQ(precision_of(g, "head"), "float32");
+}
+
+TEST_F(OnnxCli, PrecisionBf16SaysWhichLayersHaveNoBf16KernelHere) {
+  // A 1x1 conv of 4 filters (bf16 convs need 64: conv.cpp) below a Gemm head.
+  OnnxModel m(13, "small_conv");
+  m.input("x", TensorProto::FLOAT, {1, 2, 3, 3});
+  set_floats(m.initializer("w"), {4, 2, 1, 1}, {1, 0, 0, 1, 1, 1, 1, -1});
+  m.node("Conv", {"x", "w"}, {"c"}, "body");
+  m.node("Flatten", {"c"}, {"f"}, "flatten");
+  set_floats(m.initializer("w2"), {36, 1}, std::vector<float>(36, 0.5f));
+  m.node("Gemm", {"f", "w2"}, {"y"}, "head");
+  m.output("y");
+  const fs::path in = write_model("small_conv.onnx", m), out = dir_ / "small_conv.omni";
+  const Result r = convert(in.string() + " -o " + out.string() + " --precision bf16");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("precision: bf16: 1 of 2 layers in bf16 (float32: 1 output head); 1 of them run float32 "
+                       "here, having no bf16 kernel"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "body"), "bfloat16");  // as asked: stored
 }
 
 TEST_F(OnnxCli, PrecisionAutoKeepsALayerThatBf16WouldPushOverTheBound) {

@@ -231,14 +231,15 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   auto first = [&](size_t count) { return std::span<const size_t>(candidates.data(), count); };
 
   size_t chosen = 0;
+  say("finding the layers with bf16 kernels here");
+  const std::vector<std::string> bf16_kernels = runner.kernels(kernels::Precision::kBf16);
+  auto has_bf16_kernel = [&](size_t i) { return bf16_kernels[i].find("bf16") != std::string::npos; };
   if (mode == PrecisionMode::kBf16) {
     chosen = candidates.size();
+    report.no_kernel = static_cast<int>(std::count_if(candidates.begin(), candidates.end(),
+                                                      [&](size_t i) { return !has_bf16_kernel(i); }));
   } else if (mode == PrecisionMode::kAuto) {
-    say("finding the layers with bf16 kernels here");
-    const std::vector<std::string> bf16_kernels = runner.kernels(kernels::Precision::kBf16);
-    const auto with_kernel_end = std::stable_partition(candidates.begin(), candidates.end(), [&](size_t i) {
-      return bf16_kernels[i].find("bf16") != std::string::npos;
-    });
+    const auto with_kernel_end = std::stable_partition(candidates.begin(), candidates.end(), has_bf16_kernel);
     const size_t with_kernel = static_cast<size_t>(with_kernel_end - candidates.begin());
     report.no_kernel = static_cast<int>(candidates.size() - with_kernel);
     // The order: multiply-adds (what bf16 halves) per share of the bound that the layer alone
@@ -296,7 +297,11 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
     out += ", " + std::to_string(r.no_kernel) + " without a bf16 kernel here, " + std::to_string(r.over_bound) +
            " to stay within the accuracy bound";
   }
-  out += ")\n";
+  out += ")";
+  if (r.mode == PrecisionMode::kBf16 && r.no_kernel > 0) {
+    out += "; " + std::to_string(r.no_kernel) + " of them run float32 here, having no bf16 kernel";
+  }
+  out += "\n";
   std::snprintf(line, sizeof(line), "           on %zu %s: 1 thread %.3g ms at float32, %.3g ms as chosen (median runs)\n",
                 samples, calibrated ? "calibration inputs (--calibrate)" : "random inputs (standard normal, seed 0)",
                 r.fp32_ms, r.chosen_ms);

@@ -56,7 +56,7 @@ struct PrecisionReport {
   int layers = 0;         // layers with a lower-precision form (heads included)
   int heads = 0;          // of them, output heads (always float32)
   int bf16_layers = 0;    // chosen
-  int no_kernel = 0;      // auto: no bf16 kernel on this machine
+  int no_kernel = 0;      // of the non-heads, those with no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
   double fp32_ms = 0.0, chosen_ms = 0.0;  // one thread, median over the samples
   std::vector<OutputError> outputs;

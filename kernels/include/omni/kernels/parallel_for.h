@@ -7,7 +7,8 @@
 // its share is done, takes tasks from the end of the others'. So a runner the OS does not
 // schedule (a busy machine) leaves its share to the others instead of holding everyone up,
 // and the call returns as soon as every task has run: a worker that never woke up is not
-// waited for. Workers wait for the next call spinning for a bounded time, then sleep.
+// waited for. Idle workers poll for the next call for a bounded time, yielding the core,
+// then sleep.
 //
 // What a task computes must not depend on which thread runs it or when: each task writes
 // its own outputs, so results are bitwise the same at any thread count. A task may ask for

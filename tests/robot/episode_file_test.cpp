@@ -334,8 +334,9 @@ TEST(EpisodeFile, RefusesACorruptGlobalHeapBeforeHdf5ReadsIt) {
 }
 
 // The root group's object header, walked before HDF5 decodes it: HDF5 1.10.8 overflowed the
-// heap copying an enum larger than its base type (H5Aget_type on sim), and trusts that names
-// end inside their message. The sim attribute is an enum bool (1 byte over int8).
+// heap copying an enum larger than its base type (H5Aget_type on sim), trusts that names end
+// inside their message, and crashed on an attribute whose dataspace overruns it (H5Aexists).
+// The sim attribute is an enum bool (1 byte over int8).
 TEST(EpisodeFile, RefusesAMalformedObjectHeaderBeforeHdf5DecodesIt) {
   const EpisodeBytes episode(temp_dir("object_header"));
   const std::string& bytes = episode.bytes;
@@ -354,7 +355,123 @@ TEST(EpisodeFile, RefusesAMalformedObjectHeaderBeforeHdf5DecodesIt) {
   expect_rejected(episode.changed("unterminated_name.hdf5", name - 6, 3),
                   "an attribute's name is not a NUL-terminated string");
   expect_rejected(episode.changed("unknown_class.hdf5", datatype, 0x1d), "datatype class 13 is not HDF5's");
+  // The datatype's and the dataspace's sizes (2 bytes each, before the name) bound them: HDF5
+  // decodes each from where the sizes place it, and copies the data by the dataspace's points.
+  const std::size_t datatype_size = static_cast<unsigned char>(bytes[name - 4]);
+  ASSERT_EQ(bytes[name - 3], 0);
+  const std::size_t dataspace = datatype + ((datatype_size + 7) & ~std::size_t{7});
+  ASSERT_EQ(bytes[dataspace], 1);      // version 1
+  ASSERT_EQ(bytes[dataspace + 1], 0);  // scalar: rank 0
+  expect_rejected(episode.changed("short_datatype.hdf5", name - 4, 8), "the root group: a datatype overruns its message");
+  expect_rejected(episode.changed("long_datatype.hdf5", name - 3, 1),
+                  "the root group: an attribute's datatype and dataspace overrun its message");
+  expect_rejected(episode.changed("dataspace_version.hdf5", dataspace, 3), "the root group: dataspace message version 3");
+  expect_rejected(episode.changed("dataspace_rank.hdf5", dataspace + 1, 1),
+                  "the root group: a dataspace overruns its message");
   EXPECT_TRUE(EpisodeReader((episode.dir / "whole.hdf5").string()).sim());
+}
+
+// Little-endian bytes of `values`, `width` bytes each, as HDF5 stores integers.
+std::string little_endian_bytes(std::initializer_list<std::uint64_t> values, int width) {
+  std::string bytes;
+  for (std::uint64_t value : values) {
+    for (int i = 0; i < width; ++i) bytes.push_back(static_cast<char>((value >> (8 * i)) & 0xff));
+  }
+  return bytes;
+}
+
+// A dataset's storage, checked through HDF5's own view of it before H5Dread: HDF5 1.10.8
+// overflowed the heap reading a frame whose chunk dimensions are larger than the chunk stored.
+TEST(EpisodeFile, RefusesChunksThatDisagreeWithTheirShapeBeforeHdf5ReadsThem) {
+  const EpisodeBytes episode(temp_dir("chunk_layout"));
+  const std::string& bytes = episode.bytes;
+  // cam_wrist (4x5) is stored one frame per chunk: a version 3 layout message holds version,
+  // class 2 (chunked), rank + 1, the chunk index's address, then the chunk's dimensions and
+  // the element size, 4 bytes each.
+  const std::size_t dims = bytes.find(little_endian_bytes({1, 4, 5, 3, 1}, 4));
+  ASSERT_NE(dims, std::string::npos);
+  ASSERT_EQ(bytes[dims - 11], 3);
+  ASSERT_EQ(bytes[dims - 10], 2);
+  ASSERT_EQ(bytes[dims - 9], 5);
+  expect_rejected(episode.changed("wider_chunk.hdf5", dims + 8, 6),
+                  "/observations/images/cam_wrist: chunk dimension 2 is 6, larger than the dataset's fixed 5");
+  // Half as high: each stored chunk (60 bytes) is twice what the dimensions say.
+  expect_rejected(episode.changed("lower_chunk.hdf5", dims + 4, 2),
+                  "/observations/images/cam_wrist: a chunk of 60 bytes where its shape needs 30");
+  expect_rejected(episode.changed("empty_chunk.hdf5", dims + 4, 0), "cam_wrist");
+  EXPECT_EQ(EpisodeReader((episode.dir / "whole.hdf5").string()).length(), 2u);
+}
+
+// An episode of 3 steps written with the C API, cam_high's storage set by `camera` (dataset
+// creation properties) and its pixels 0, 1, 2, ... (mod 256).
+fs::path write_with_camera_storage(const fs::path& path, hid_t camera) {
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  H5Gclose(H5Gcreate2(file, "observations", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  H5Gclose(H5Gcreate2(file, "observations/images", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  auto dataset = [&](const char* name, hid_t type, std::vector<hsize_t> dims, hid_t properties, hid_t memory,
+                     const void* data) {
+    const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    const hid_t id = H5Dcreate2(file, name, type, space, H5P_DEFAULT, properties, H5P_DEFAULT);
+    EXPECT_GE(H5Dwrite(id, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), 0) << name;
+    H5Dclose(id);
+    H5Sclose(space);
+  };
+  const std::vector<float> rows(3 * 13, 0.5f);
+  std::vector<unsigned char> pixels(3 * 4 * 5 * 3);
+  for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<unsigned char>(i % 256);
+  dataset("observations/qpos", H5T_IEEE_F32LE, {3, 13}, H5P_DEFAULT, H5T_NATIVE_FLOAT, rows.data());
+  dataset("action", H5T_IEEE_F32LE, {3, 13}, H5P_DEFAULT, H5T_NATIVE_FLOAT, rows.data());
+  dataset("observations/images/cam_high", H5T_STD_U8LE, {3, 4, 5, 3}, camera, H5T_NATIVE_UCHAR, pixels.data());
+  H5Fclose(file);
+  return path;
+}
+
+// Contiguous and compact storage read; a contiguous size other than the shape's, compression
+// and external files are refused before HDF5 reads a frame.
+TEST(EpisodeFile, ChecksContiguousAndCompactStorageAndRefusesFiltersAndExternalFiles) {
+  const fs::path dir = temp_dir("storage");
+  auto last_pixel = [](const fs::path& path) {
+    EpisodeReader reader(path.string());
+    cv::Mat rgb;
+    reader.read_rgb(0, 2, rgb);
+    return rgb.at<cv::Vec3b>(3, 4)[2];
+  };
+  const fs::path contiguous = write_with_camera_storage(dir / "contiguous.hdf5", H5P_DEFAULT);
+  EXPECT_EQ(last_pixel(contiguous), 179);
+  const hid_t properties = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_layout(properties, H5D_COMPACT);
+  EXPECT_EQ(last_pixel(write_with_camera_storage(dir / "compact.hdf5", properties)), 179);
+
+  // The contiguous layout message: version 3, class 1, the data's address, its size (8 bytes each).
+  haddr_t address = HADDR_UNDEF;
+  {
+    const hid_t file = H5Fopen(contiguous.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t camera = H5Dopen2(file, "observations/images/cam_high", H5P_DEFAULT);
+    address = H5Dget_offset(camera);
+    H5Dclose(camera);
+    H5Fclose(file);
+  }
+  std::ifstream in(contiguous, std::ios::binary);
+  std::string bytes(std::istreambuf_iterator<char>(in), {});
+  const std::size_t layout = bytes.find("\x03\x01" + little_endian_bytes({address, 180}, 8));
+  ASSERT_NE(layout, std::string::npos);
+  bytes[layout + 10] = static_cast<char>(120);
+  std::ofstream(dir / "short_contiguous.hdf5", std::ios::binary) << bytes;
+  expect_rejected(dir / "short_contiguous.hdf5", "cam_high: contiguous data of 120 bytes where its shape needs 180");
+
+  H5Pset_layout(properties, H5D_CHUNKED);
+  const hsize_t chunk[] = {1, 4, 5, 3};
+  H5Pset_chunk(properties, 4, chunk);
+  H5Pset_deflate(properties, 6);
+  expect_rejected(write_with_camera_storage(dir / "deflate.hdf5", properties),
+                  "cam_high: HDF5 filters (compression): not supported");
+  H5Pclose(properties);
+
+  const hid_t external = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_external(external, (dir / "frames.raw").c_str(), 0, H5F_UNLIMITED);
+  expect_rejected(write_with_camera_storage(dir / "external.hdf5", external),
+                  "cam_high: data in external files: not supported");
+  H5Pclose(external);
 }
 
 TEST(EpisodeFile, WriterRejectsWrongSizes) {

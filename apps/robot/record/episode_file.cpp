@@ -12,43 +12,14 @@
 #include <utility>
 
 #include "omni/durable_file.h"
+#include "record/hdf5_dataset_storage.h"
 #include "record/hdf5_global_heap.h"
+#include "record/hdf5_handle.h"
 #include "record/hdf5_object_header.h"
 
 namespace omni::robot {
 
 namespace {
-
-// An HDF5 identifier and the function that closes it.
-class H5Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Handle() = default;
-  H5Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  H5Handle(H5Handle&& other) noexcept : id_(std::exchange(other.id_, -1)), closer_(other.closer_) {}
-  H5Handle& operator=(H5Handle&& other) noexcept {
-    if (this != &other) {
-      reset();
-      id_ = std::exchange(other.id_, -1);
-      closer_ = other.closer_;
-    }
-    return *this;
-  }
-  H5Handle(const H5Handle&) = delete;
-  H5Handle& operator=(const H5Handle&) = delete;
-  ~H5Handle() { reset(); }
-
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-  void reset() {
-    if (id_ >= 0 && closer_ != nullptr) closer_(id_);
-    id_ = -1;
-  }
-
- private:
-  hid_t id_ = -1;
-  Closer closer_ = nullptr;
-};
 
 // HDF5 prints its error stack to stderr by default; we report errors ourselves. The setting
 // is per thread in the thread-safe build Debian ships, so every entry point calls this.
@@ -321,6 +292,7 @@ RowDataset open_rows(hid_t where, const std::string& name, int rank, const std::
   check_object_header(where, path, info.addr, shown);
   RowDataset rows;
   rows.dataset = checked_handle(H5Dopen2(where, name.c_str(), H5P_DEFAULT), H5Dclose, path, "cannot open " + shown);
+  check_dataset_storage(rows.dataset.get(), path, shown);
   rows.file_space = checked_handle(H5Dget_space(rows.dataset.get()), H5Sclose, path, "cannot open " + shown);
   const int actual_rank = H5Sget_simple_extent_ndims(rows.file_space.get());
   if (actual_rank != rank && (other_rank == 0 || actual_rank != other_rank)) {

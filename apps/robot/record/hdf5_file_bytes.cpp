@@ -33,9 +33,14 @@ bool Hdf5FileBytes::undefined(std::uint64_t value) const {
   return address_bytes_ == 8 ? value == ~std::uint64_t{0} : value == (std::uint64_t{1} << (8 * address_bytes_)) - 1;
 }
 
-bool Hdf5FileBytes::read(std::uint64_t address, std::uint64_t count, std::vector<unsigned char>& out) {
+bool Hdf5FileBytes::inside(std::uint64_t address, std::uint64_t count) const {
   const std::uint64_t start = user_block_ + address;
-  if (start < address || start > file_bytes_ || count > file_bytes_ - start) return false;
+  return start >= address && start <= file_bytes_ && count <= file_bytes_ - start;
+}
+
+bool Hdf5FileBytes::read(std::uint64_t address, std::uint64_t count, std::vector<unsigned char>& out) {
+  if (!inside(address, count)) return false;
+  const std::uint64_t start = user_block_ + address;
   std::vector<unsigned char> bytes(count);
   in_.clear();
   in_.seekg(static_cast<std::streamoff>(start));

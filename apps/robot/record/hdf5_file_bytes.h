@@ -31,6 +31,8 @@ class Hdf5FileBytes {
   // The `count` bytes at HDF5 address `address` into `out`; false (out untouched) where any of
   // them lies outside the file.
   bool read(std::uint64_t address, std::uint64_t count, std::vector<unsigned char>& out);
+  // Whether the `count` bytes at HDF5 address `address` all lie inside the file.
+  bool inside(std::uint64_t address, std::uint64_t count) const;
 
  private:
   std::ifstream in_;

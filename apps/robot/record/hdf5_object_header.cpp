@@ -22,6 +22,9 @@ constexpr unsigned kMaxArrayRank = 32;  // H5S_MAX_RANK
 
 // Header message types (format specification IV.A.2).
 constexpr unsigned kDatatypeMessage = 0x03;
+constexpr unsigned kExternalFilesMessage = 0x07;
+constexpr unsigned kLayoutMessage = 0x08;
+constexpr unsigned kFilterPipelineMessage = 0x0b;
 constexpr unsigned kAttributeMessage = 0x0c;
 constexpr unsigned kContinuationMessage = 0x10;
 constexpr unsigned kAttributeInfoMessage = 0x15;
@@ -133,6 +136,13 @@ class HeaderWalk {
         if (flags & kMessageShared) fail("a shared attribute: not supported");
         attribute(data, size);
         return;
+      case kFilterPipelineMessage:
+        fail("HDF5 filters (compression): not supported");
+      case kExternalFilesMessage:
+        fail("data in external files: not supported");
+      case kLayoutMessage:  // version (1), then from version 3 the class (1): 3 is virtual
+        if (size >= 2 && data[0] >= 3 && data[1] == 3) fail("a virtual dataset (data in other files): not supported");
+        return;
       case kAttributeInfoMessage: {
         // Version, flags, maximum creation index (2, flag 1), the fractal heap's address.
         const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 4 : 2;
@@ -147,22 +157,52 @@ class HeaderWalk {
   }
 
   // Version, flags (reserved in 1), the sizes of name, datatype and dataspace (2 each), the
-  // name encoding (version 3), then the name (NUL-terminated; padded to 8 bytes in version 1),
-  // the datatype, the dataspace, the data.
+  // name encoding (version 3), then the name (NUL-terminated), the datatype, the dataspace (each
+  // padded to 8 bytes in version 1), the data. HDF5 decodes each part from where the sizes say
+  // it starts, unbounded, and copies the data by the dataspace's points times the datatype's
+  // size: every part must fit its size, and the data the message.
   void attribute(const unsigned char* data, std::size_t size) {
     if (size < 9) fail("an attribute message is too short");
     const unsigned version = data[0];
     if (version < 1 || version > 3) fail("attribute message version " + std::to_string(version));
     if (version >= 2 && (data[1] & 0x03)) fail("an attribute with a shared datatype or dataspace: not supported");
-    const std::size_t name_size = little_endian(data + 2, 2);
+    auto padded = [&](std::size_t n) { return version == 1 ? align8(n) : n; };
+    const std::size_t name_size = little_endian(data + 2, 2), type_size = little_endian(data + 4, 2),
+                      space_size = little_endian(data + 6, 2);
     const std::size_t name_at = version == 3 ? 9 : 8;
     if (name_size == 0 || name_size > size - name_at ||
         std::memchr(data + name_at, 0, name_size) == nullptr) {
       fail("an attribute's name is not a NUL-terminated string inside its message");
     }
-    const std::size_t type_at = name_at + (version == 1 ? align8(name_size) : name_size);
-    if (type_at > size) fail("an attribute's datatype lies outside its message");
-    datatype(data + type_at, size - type_at, 0);
+    const std::size_t type_at = name_at + padded(name_size), space_at = type_at + padded(type_size),
+                      data_at = space_at + padded(space_size);
+    if (data_at > size) fail("an attribute's datatype and dataspace overrun its message");
+    const std::uint64_t element_bytes = datatype(data + type_at, type_size, 0).size;
+    std::uint64_t data_bytes = element_bytes;
+    if (__builtin_mul_overflow(data_bytes, dataspace_points(data + space_at, space_size), &data_bytes) ||
+        data_bytes > size - data_at) {
+      fail("an attribute's data overruns its message");
+    }
+  }
+
+  // A dataspace message: version, rank, flags, then (version 1) 5 reserved bytes or (version
+  // 2) the type (0 scalar, 1 simple, 2 null) before the dimensions, and the maximum dimensions
+  // when flag 1 is set, lengths each. Returns the number of points.
+  std::uint64_t dataspace_points(const unsigned char* p, std::size_t n) {
+    if (n < 4) fail("a dataspace overruns its message");
+    const unsigned version = p[0], rank = p[1], flags = p[2];
+    if (version < 1 || version > 2) fail("dataspace message version " + std::to_string(version));
+    if (rank > kMaxArrayRank) fail("a dataspace of rank " + std::to_string(rank));
+    if (version == 2 && p[3] == 2) return 0;  // null
+    const std::size_t dims_at = version == 1 ? 8 : 4, length_bytes = bytes_.length_bytes();
+    if (dims_at + std::size_t{rank} * length_bytes * (flags & 1 ? 2 : 1) > n) fail("a dataspace overruns its message");
+    std::uint64_t points = 1;
+    for (unsigned i = 0; i < rank; ++i) {
+      if (__builtin_mul_overflow(points, little_endian(p + dims_at + i * length_bytes, length_bytes), &points)) {
+        fail("a dataspace of more than 2^64 points");
+      }
+    }
+    return points;
   }
 
   // The length of a NUL-terminated name at p (n bytes available) with its NUL, padded to 8

@@ -402,6 +402,33 @@ TEST(EpisodeFile, RefusesChunksThatDisagreeWithTheirShapeBeforeHdf5ReadsThem) {
   EXPECT_EQ(EpisodeReader((episode.dir / "whole.hdf5").string()).length(), 2u);
 }
 
+// A group's local heap (its member names), walked before HDF5 loads it: HDF5 1.10.8 follows
+// its free list without bound, so a free block that names itself as the next loops forever
+// (in H5Lexists, and in H5Oget_info_by_name for all fields). Each of the 3 groups' heaps.
+TEST(EpisodeFile, RefusesALocalHeapWhoseFreeListIsACycle) {
+  const EpisodeBytes episode(temp_dir("local_heap"));
+  const std::string& bytes = episode.bytes;
+  auto field = [&](std::size_t at) {  // 8-byte little-endian lengths and addresses here
+    std::uint64_t value = 0;
+    for (int i = 7; i >= 0; --i) value = (value << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return value;
+  };
+  int heaps = 0;
+  for (std::size_t heap = bytes.find("HEAP"); heap != std::string::npos; heap = bytes.find("HEAP", heap + 4)) {
+    // "HEAP", version 0, 3 reserved, the data size, the first free block's offset, the data's address.
+    ASSERT_EQ(bytes[heap + 4], 0);
+    const std::uint64_t free_block = field(heap + 16), data = field(heap + 24);
+    ASSERT_NE(free_block, 1u) << "the test needs a heap with free space";
+    ASSERT_EQ(field(data + free_block), 1u);  // the last free block: no next
+    std::string copy = bytes;
+    copy.replace(data + free_block, 8, little_endian_bytes({free_block}, 8));
+    const fs::path path = episode.dir / ("cycle_" + std::to_string(heaps++) + ".hdf5");
+    std::ofstream(path, std::ios::binary) << copy;
+    expect_rejected(path, "a local heap's free list is corrupt");
+  }
+  EXPECT_EQ(heaps, 3);
+}
+
 // An episode of 3 steps written with the C API, cam_high's storage set by `camera` (dataset
 // creation properties) and its pixels 0, 1, 2, ... (mod 256).
 fs::path write_with_camera_storage(const fs::path& path, hid_t camera) {

@@ -57,6 +57,12 @@ bool link_exists(hid_t where, const char* name) {
   return exists > 0;
 }
 
+// The object's address and type only: the other fields (H5Oget_info_by_name) read its
+// header's storage, a group's heaps included, before check_object_header has walked them.
+herr_t object_info(hid_t where, const char* name, H5O_info_t& info) {
+  return H5Oget_info_by_name2(where, name, &info, H5O_INFO_BASIC, H5P_DEFAULT);
+}
+
 constexpr int kMaxRank = 4;
 
 // A dataset whose first dimension grows by one row per append (a chunk of `chunk_rows`).
@@ -285,7 +291,7 @@ RowDataset open_rows(hid_t where, const std::string& name, int rank, const std::
                      int other_rank = 0) {
   if (!link_exists(where, name.c_str())) fail(path, "not an ACT episode: no " + shown);
   H5O_info_t info{};
-  if (H5Oget_info_by_name(where, name.c_str(), &info, H5P_DEFAULT) < 0 || info.type != H5O_TYPE_DATASET) {
+  if (object_info(where, name.c_str(), info) < 0 || info.type != H5O_TYPE_DATASET) {
     H5Eclear2(H5E_DEFAULT);
     fail(path, "not an ACT episode: " + shown + " is not a dataset");
   }
@@ -436,18 +442,21 @@ EpisodeReader::EpisodeReader(const std::string& path) : impl_(std::make_unique<I
                           "cannot open the HDF5 file");
   const hid_t file = r.file.get();
   H5O_info_t root{};
-  if (H5Oget_info_by_name(file, "/", &root, H5P_DEFAULT) < 0) {
+  if (object_info(file, "/", root) < 0) {
     H5Eclear2(H5E_DEFAULT);
     fail(path, "cannot open the root group");
   }
   check_object_header(file, path, root.addr, "the root group");
-  if (!link_exists(file, "observations") || !link_exists(file, "observations/images")) {
-    fail(path, "not an ACT episode: no /observations/images group");
-  }
-  H5O_info_t info{};
-  if (H5Oget_info_by_name(file, "observations/images", &info, H5P_DEFAULT) < 0 || info.type != H5O_TYPE_GROUP) {
-    H5Eclear2(H5E_DEFAULT);
-    fail(path, "not an ACT episode: /observations/images is not a group");
+  // Each group's header (its member names' heap) is checked before a path goes through it.
+  for (const char* group : {"observations", "observations/images"}) {
+    const std::string shown = std::string("/") + group;
+    if (!link_exists(file, group)) fail(path, "not an ACT episode: no /observations/images group");
+    H5O_info_t info{};
+    if (object_info(file, group, info) < 0 || info.type != H5O_TYPE_GROUP) {
+      H5Eclear2(H5E_DEFAULT);
+      fail(path, "not an ACT episode: " + shown + " is not a group");
+    }
+    check_object_header(file, path, info.addr, shown);
   }
   H5Handle images = checked_handle(H5Gopen2(file, "observations/images", H5P_DEFAULT), H5Gclose, path,
                                    "cannot open /observations/images");

@@ -21,12 +21,14 @@ constexpr int kMaxTypeDepth = 16;
 constexpr unsigned kMaxArrayRank = 32;  // H5S_MAX_RANK
 
 // Header message types (format specification IV.A.2).
+constexpr unsigned kLinkInfoMessage = 0x02;
 constexpr unsigned kDatatypeMessage = 0x03;
 constexpr unsigned kExternalFilesMessage = 0x07;
 constexpr unsigned kLayoutMessage = 0x08;
 constexpr unsigned kFilterPipelineMessage = 0x0b;
 constexpr unsigned kAttributeMessage = 0x0c;
 constexpr unsigned kContinuationMessage = 0x10;
+constexpr unsigned kSymbolTableMessage = 0x11;
 constexpr unsigned kAttributeInfoMessage = 0x15;
 constexpr unsigned kMessageShared = 0x02;  // message flag: the data is a reference elsewhere
 
@@ -143,6 +145,19 @@ class HeaderWalk {
       case kLayoutMessage:  // version (1), then from version 3 the class (1): 3 is virtual
         if (size >= 2 && data[0] >= 3 && data[1] == 3) fail("a virtual dataset (data in other files): not supported");
         return;
+      case kSymbolTableMessage:  // the group's B-tree, then its local heap (of member names)
+        if (size < 2 * address_bytes) fail("a symbol table message is too short");
+        local_heap(little_endian(data + address_bytes, address_bytes));
+        return;
+      case kLinkInfoMessage: {
+        // Version, flags, maximum creation index (8, flag 1), the fractal heap's address.
+        const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 10 : 2;
+        if (size < heap_at + address_bytes) fail("a link info message is too short");
+        if (!bytes_.undefined(little_endian(data + heap_at, address_bytes))) {
+          fail("links in dense storage (a fractal heap): not supported");
+        }
+        return;
+      }
       case kAttributeInfoMessage: {
         // Version, flags, maximum creation index (2, flag 1), the fractal heap's address.
         const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 4 : 2;
@@ -153,6 +168,37 @@ class HeaderWalk {
         return;
       }
       default: return;
+    }
+  }
+
+  // A group's local heap (format specification III.D): "HEAP", version 0, 3 reserved bytes,
+  // the data segment's size, the offset of the first free block, the data segment's address.
+  // Each free block holds the offset of the next (1: none) and its own size. HDF5 1.10.8
+  // follows that list without bound: a cycle in it loops forever, allocating.
+  void local_heap(std::uint64_t address) {
+    const std::size_t length_bytes = bytes_.length_bytes(), address_bytes = bytes_.address_bytes();
+    std::vector<unsigned char> header;
+    if (!bytes_.read(address, 8 + 2 * length_bytes + address_bytes, header) ||
+        std::memcmp(header.data(), "HEAP", 4) != 0 || header[4] != 0) {
+      fail("no local heap (version 0) at " + std::to_string(address));
+    }
+    const std::uint64_t data_size = little_endian(&header[8], length_bytes);
+    const std::uint64_t data_address = little_endian(&header[8 + 2 * length_bytes], address_bytes);
+    if (data_size > kMaxBlockBytes) fail("a local heap of " + std::to_string(data_size) + " bytes");
+    std::vector<unsigned char> segment;
+    if (!bytes_.read(data_address, data_size, segment)) fail("a local heap's data lies outside the file");
+    constexpr std::uint64_t kNoFreeBlock = 1;
+    std::uint64_t free_block = little_endian(&header[8 + length_bytes], length_bytes);
+    for (std::uint64_t blocks = 0; free_block != kNoFreeBlock; ++blocks) {
+      // Blocks are disjoint and at least 2 lengths long: more than fit is a cycle.
+      if (free_block > data_size || data_size - free_block < 2 * length_bytes ||
+          blocks > data_size / (2 * length_bytes)) {
+        fail("a local heap's free list is corrupt");
+      }
+      const std::uint64_t next = little_endian(&segment[free_block], length_bytes);
+      const std::uint64_t size = little_endian(&segment[free_block + length_bytes], length_bytes);
+      if (size < 2 * length_bytes || size > data_size - free_block) fail("a local heap's free list is corrupt");
+      free_block = next;
     }
   }
 

@@ -9,11 +9,13 @@
 // enum_larger_than_its_base). So the header is walked here first, as the HDF5 file format
 // specification (sections IV.A, "Data Object Headers", and IV.A.2, "Header Messages") lays it
 // out, every step bounded by its block, and every datatype in it is checked: its layout fits
-// its message, nesting is bounded, and an enum's size is its base type's. What this cannot
-// check, it refuses: attributes in dense storage (a fractal heap), shared or committed
+// its message, nesting is bounded, and an enum's size is its base type's; an attribute's
+// datatype, dataspace and data fit their sizes; a group's local heap (its member names) has a
+// free list that ends (1.10.8 follows a cycle there forever). What this cannot check, it
+// refuses: attributes and links in dense storage (a fractal heap), shared or committed
 // datatypes, and a dataset's filters (compression: a chunk's decoded size is known only after
-// decoding it; 1.10.8 also crashes decoding a corrupt filter pipeline message), external files
-// and virtual layout (data in other files), none of which ACT's, ALOHA's or our recordings use.
+// decoding it), external files and virtual layout (data in other files), none of which ACT's,
+// ALOHA's or our recordings use.
 #pragma once
 
 #include <hdf5.h>

@@ -429,6 +429,46 @@ TEST(EpisodeFile, RefusesALocalHeapWhoseFreeListIsACycle) {
   EXPECT_EQ(heaps, 3);
 }
 
+// Links and attributes in dense storage (a fractal heap, which the checks do not walk) are
+// refused: HDF5 writes them so with the latest format and many members (h5py's
+// libver="latest"); an episode's few members are kept compact.
+TEST(EpisodeFile, RefusesLinksAndAttributesInDenseStorage) {
+  const fs::path dir = temp_dir("dense");
+  auto make = [&](const std::string& name, bool dense_links) {
+    const fs::path path = dir / name;
+    const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(access, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+    const hid_t group_properties = H5Pcreate(H5P_GROUP_CREATE);
+    if (dense_links) H5Pset_link_phase_change(group_properties, 0, 0);
+    const hid_t group = H5Gcreate2(file, "observations", H5P_DEFAULT, group_properties, H5P_DEFAULT);
+    H5Gclose(H5Gcreate2(group, "images", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    if (!dense_links) {
+      const hid_t object_properties = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_attr_phase_change(object_properties, 0, 0);
+      const hid_t space = H5Screate(H5S_SCALAR);
+      const hid_t dataset =
+          H5Dcreate2(group, "qpos", H5T_IEEE_F32LE, space, H5P_DEFAULT, object_properties, H5P_DEFAULT);
+      const int value = 1;
+      const hid_t attribute = H5Acreate2(dataset, "note", H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(attribute, H5T_NATIVE_INT, &value);
+      H5Aclose(attribute);
+      H5Dclose(dataset);
+      H5Sclose(space);
+      H5Pclose(object_properties);
+    }
+    H5Gclose(group);
+    H5Pclose(group_properties);
+    H5Fclose(file);
+    H5Pclose(access);
+    return path;
+  };
+  expect_rejected(make("dense_links.hdf5", true),
+                  "/observations: links in dense storage (a fractal heap): not supported");
+  expect_rejected(make("dense_attributes.hdf5", false),
+                  "/observations/qpos: attributes in dense storage (a fractal heap): not supported");
+}
+
 // An episode of 3 steps written with the C API, cam_high's storage set by `camera` (dataset
 // creation properties) and its pixels 0, 1, 2, ... (mod 256).
 fs::path write_with_camera_storage(const fs::path& path, hid_t camera) {

@@ -149,25 +149,23 @@ class HeaderWalk {
         if (size < 2 * address_bytes) fail("a symbol table message is too short");
         local_heap(little_endian(data + address_bytes, address_bytes));
         return;
-      case kLinkInfoMessage: {
-        // Version, flags, maximum creation index (8, flag 1), the fractal heap's address.
-        const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 10 : 2;
-        if (size < heap_at + address_bytes) fail("a link info message is too short");
-        if (!bytes_.undefined(little_endian(data + heap_at, address_bytes))) {
-          fail("links in dense storage (a fractal heap): not supported");
-        }
+      case kLinkInfoMessage:
+        refuse_dense_storage(data, size, 8, "link");
         return;
-      }
-      case kAttributeInfoMessage: {
-        // Version, flags, maximum creation index (2, flag 1), the fractal heap's address.
-        const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 4 : 2;
-        if (size < heap_at + address_bytes) fail("an attribute info message is too short");
-        if (!bytes_.undefined(little_endian(data + heap_at, address_bytes))) {
-          fail("attributes in dense storage (a fractal heap): not supported");
-        }
+      case kAttributeInfoMessage:
+        refuse_dense_storage(data, size, 2, "attribute");
         return;
-      }
       default: return;
+    }
+  }
+
+  // A link or attribute info message: version, flags, the maximum creation index (flag 1,
+  // `index_bytes` long), the fractal heap's address; a defined one means dense storage.
+  void refuse_dense_storage(const unsigned char* data, std::size_t size, std::size_t index_bytes, const char* what) {
+    const std::size_t heap_at = size >= 2 && (data[1] & 1) ? 2 + index_bytes : 2;
+    if (size < heap_at + bytes_.address_bytes()) fail(std::string("the ") + what + " info message is too short");
+    if (!bytes_.undefined(little_endian(data + heap_at, bytes_.address_bytes()))) {
+      fail(std::string(what) + "s in dense storage (a fractal heap): not supported");
     }
   }
 

@@ -429,6 +429,41 @@ TEST(EpisodeFile, RefusesALocalHeapWhoseFreeListIsACycle) {
   EXPECT_EQ(heaps, 3);
 }
 
+// The v1 B-trees (a group's members, a dataset's chunks), walked before HDF5 follows them:
+// HDF5 1.10.8 recurses without end through a node that names itself as its child. Each node
+// of the file is raised to level 1 with every child pointing back at it.
+TEST(EpisodeFile, RefusesABtreeNodeThatIsItsOwnChild) {
+  const EpisodeBytes episode(temp_dir("btree"));
+  const std::string& bytes = episode.bytes;
+  auto field = [&](std::size_t at, int width) {
+    std::uint64_t value = 0;
+    for (int i = width - 1; i >= 0; --i) value = (value << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return value;
+  };
+  int trees[2] = {0, 0};
+  for (std::size_t node = bytes.find("TREE"); node != std::string::npos; node = bytes.find("TREE", node + 4)) {
+    // "TREE", type, level, entries (2), 2 siblings (8 each), then keys and children alternating.
+    const int type = bytes[node + 4];
+    ASSERT_TRUE(type == 0 || type == 1);
+    ASSERT_EQ(bytes[node + 5], 0);
+    const std::size_t entries = field(node + 6, 2);
+    // A group's key is a heap offset (8); a chunk's: its size (4, the first field), a filter
+    // mask (4) and an offset (8) per dimension and one more: 32 for qpos and action, 48 for frames.
+    const std::size_t key = type == 0 ? 8 : field(node + 24, 4) == 6656 ? 32 : 48;
+    std::string copy = bytes;
+    copy[node + 5] = 1;
+    for (std::size_t e = 0; e < entries; ++e) {
+      copy.replace(node + 24 + (e + 1) * key + e * 8, 8, little_endian_bytes({node}, 8));
+    }
+    const fs::path path = episode.dir / ("cycle_" + std::to_string(node) + ".hdf5");
+    std::ofstream(path, std::ios::binary) << copy;
+    expect_rejected(path, "a B-tree node at level 1 where its parent needs level 0");
+    ++trees[type];
+  }
+  EXPECT_EQ(trees[0], 3);  // the root, /observations, /observations/images
+  EXPECT_EQ(trees[1], 4);  // qpos, action, 2 cameras
+}
+
 // Links and attributes in dense storage (a fractal heap, which the checks do not walk) are
 // refused: HDF5 writes them so with the latest format and many members (h5py's
 // libver="latest"); an episode's few members are kept compact.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "omni/error.h"
+#include "record/hdf5_btree.h"
 #include "record/hdf5_file_bytes.h"
 
 namespace omni::robot {
@@ -142,11 +143,12 @@ class HeaderWalk {
         fail("HDF5 filters (compression): not supported");
       case kExternalFilesMessage:
         fail("data in external files: not supported");
-      case kLayoutMessage:  // version (1), then from version 3 the class (1): 3 is virtual
-        if (size >= 2 && data[0] >= 3 && data[1] == 3) fail("a virtual dataset (data in other files): not supported");
+      case kLayoutMessage:
+        layout(data, size);
         return;
       case kSymbolTableMessage:  // the group's B-tree, then its local heap (of member names)
         if (size < 2 * address_bytes) fail("a symbol table message is too short");
+        btree(little_endian(data, address_bytes), BtreeType::kGroup, bytes_.length_bytes());
         local_heap(little_endian(data + address_bytes, address_bytes));
         return;
       case kLinkInfoMessage:
@@ -157,6 +159,36 @@ class HeaderWalk {
         return;
       default: return;
     }
+  }
+
+  // A data layout message (IV.A.2.i): version 1 and 2: version, dimensionality, class, 5
+  // reserved bytes, the data's (class 1) or the chunk B-tree's (class 2) address; version 3:
+  // version, class, then for class 2 the dimensionality and the B-tree's address; version 4:
+  // version, class, then for class 2 flags, dimensionality, the dimensions' byte size, the
+  // dimensions, and the chunk index's type. Class 3 is virtual.
+  void layout(const unsigned char* data, std::size_t size) {
+    if (size < 2) fail("a data layout message is too short");
+    const unsigned version = data[0];
+    const unsigned klass = version < 3 ? (size > 2 ? data[2] : 0) : data[1];
+    if (klass == 3) fail("a virtual dataset (data in other files): not supported");
+    if (klass != 2) return;
+    const std::size_t address_bytes = bytes_.address_bytes();
+    if (version == 4) {
+      if (size < 5 || size < 5 + std::size_t{data[3]} * data[4] + 1) fail("a data layout message is too short");
+      const unsigned index = data[5 + std::size_t{data[3]} * data[4]];
+      if (index != 1 && index != 2) {  // 1: a single chunk, 2: implicit (no index to walk)
+        fail("chunk index type " + std::to_string(index) + " (HDF5's latest format): not supported");
+      }
+      return;
+    }
+    const std::size_t dims_at = version < 3 ? 1 : 2, address_at = version < 3 ? 8 : 3;
+    if (size < address_at + address_bytes) fail("a data layout message is too short");
+    btree(little_endian(data + address_at, address_bytes), BtreeType::kChunk, 8 + 8 * std::size_t{data[dims_at]});
+  }
+
+  void btree(std::uint64_t address, BtreeType type, std::size_t key_bytes) {
+    const std::string problem = v1_btree_problem(bytes_, address, type, key_bytes);
+    if (!problem.empty()) fail(problem);
   }
 
   // A link or attribute info message: version, flags, the maximum creation index (flag 1,

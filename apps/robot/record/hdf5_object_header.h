@@ -11,11 +11,12 @@
 // out, every step bounded by its block, and every datatype in it is checked: its layout fits
 // its message, nesting is bounded, and an enum's size is its base type's; an attribute's
 // datatype, dataspace and data fit their sizes; a group's local heap (its member names) has a
-// free list that ends (1.10.8 follows a cycle there forever). What this cannot check, it
-// refuses: attributes and links in dense storage (a fractal heap), shared or committed
-// datatypes, and a dataset's filters (compression: a chunk's decoded size is known only after
-// decoding it), external files and virtual layout (data in other files), none of which ACT's,
-// ALOHA's or our recordings use.
+// free list that ends (1.10.8 follows a cycle there forever); a group's B-tree and a chunked
+// dataset's are walked (hdf5_btree.h). What this cannot check, it refuses: attributes and links
+// in dense storage (a fractal heap), shared or committed datatypes, the chunk indexes of HDF5's
+// latest format (fixed and extensible arrays, v2 B-trees), and a dataset's filters
+// (compression: a chunk's decoded size is known only after decoding it), external files and
+// virtual layout (data in other files), none of which ACT's, ALOHA's or our recordings use.
 #pragma once
 
 #include <hdf5.h>

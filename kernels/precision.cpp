@@ -10,4 +10,8 @@ std::optional<Precision> parse_precision(std::string_view name) {
   return std::nullopt;
 }
 
+bool bf16_kernels_round_input(std::string_view op, size_t input) {
+  return input <= 1 && (op == "Gemm" || op == "MatMul" || op == "Conv" || op == "FusedConv");
+}
+
 }  // namespace omni::kernels

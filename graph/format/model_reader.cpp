@@ -118,7 +118,15 @@ class Reader {
     const std::string where = "value " + std::to_string(index) + " '" + v.name + "'";
     v.dtype = read_dtype(fv.dtype(), where);
     v.shape = read_shape(fv.shape(), where);
-    if (fv.constant()) v.constant = read_data(*fv.constant(), v.dtype, v.shape, where);
+    if (fv.stored() == fb::DType::Invalid) {
+      if (fv.constant()) v.constant = read_data(*fv.constant(), v.dtype, v.shape, where);
+      return v;
+    }
+    check(fv.stored() == fb::DType::BFloat16 && v.dtype == DType::kFloat32 && fv.constant(),
+          where + ": stored as dtype code " + std::to_string(static_cast<int>(fv.stored())) +
+              ", where only a float32 constant may be stored otherwise (as bfloat16)");
+    const TensorData halves = read_data(*fv.constant(), DType::kBFloat16, v.shape, where);
+    v.constant = TensorData::bf16_alias(owner_, halves.data(), halves.size() / sizeof(uint16_t));
     return v;
   }
 
@@ -190,9 +198,9 @@ Graph parse_model(std::shared_ptr<const void> owner, std::span<const std::byte> 
   flatbuffers::Verifier verifier(base, sizeof fb_size + fb_size, /*max_depth=*/64, /*max_tables=*/10'000'000);
   check(fb::VerifySizePrefixedModelBuffer(verifier), "corrupt model file: the graph section fails verification");
   const fb::Model& model = *fb::GetSizePrefixedModel(base);
-  check(model.format_version() == kModelFormatVersion,
-        "unsupported model format version " + std::to_string(model.format_version()) + " (this build reads version " +
-            std::to_string(kModelFormatVersion) + ")");
+  check(model.format_version() >= 1 && model.format_version() <= kModelFormatVersion,
+        "unsupported model format version " + std::to_string(model.format_version()) +
+            " (this build reads versions 1 to " + std::to_string(kModelFormatVersion) + ")");
 
   const size_t data_start = (sizeof fb_size + fb_size + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
   check(data_start <= bytes.size() && model.data_size() == bytes.size() - data_start,

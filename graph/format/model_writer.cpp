@@ -1,7 +1,10 @@
 // Graph -> .omni bytes -> file.
 #include <zlib.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstring>
+#include <span>
 #include <string_view>
 
 #include "model_generated.h"
@@ -18,23 +21,30 @@ size_t align_up(size_t n, size_t a) { return (n + a - 1) / a * a; }
 // Lays tensors into the data section at aligned offsets.
 class DataSection {
  public:
+  // The bytes as stored: a bfloat16-stored constant's halves (TensorData::bf16_bytes).
   fb::DataRef add(const TensorData& data) {
+    const size_t size = stored(data).size();
     offset_ = align_up(offset_, kTensorAlignment);
-    chunks_.push_back({offset_, &data});
-    const fb::DataRef ref(offset_, data.size());
-    offset_ += data.size();
+    chunks_.push_back({offset_, data});
+    const fb::DataRef ref(offset_, size);
+    offset_ += size;
     return ref;
   }
   size_t size() const { return align_up(offset_, kTensorAlignment); }
   void copy_into(std::byte* dst) const {
     for (const auto& [offset, data] : chunks_) {
-      if (data->size()) std::memcpy(dst + offset, data->data(), data->size());
+      const std::span<const std::byte> bytes = stored(data);
+      if (!bytes.empty()) std::memcpy(dst + offset, bytes.data(), bytes.size());
     }
   }
 
  private:
   size_t offset_ = 0;
-  std::vector<std::pair<size_t, const TensorData*>> chunks_;
+  static std::span<const std::byte> stored(const TensorData& data) {
+    return data.stored_as_bf16() ? data.bf16_bytes() : std::span<const std::byte>(data.data(), data.size());
+  }
+
+  std::vector<std::pair<size_t, TensorData>> chunks_;  // TensorData shares its bytes: no copy
 };
 
 flatbuffers::Offset<fb::Attribute> write_attribute(flatbuffers::FlatBufferBuilder& b, const std::string& name,
@@ -91,12 +101,18 @@ std::vector<std::byte> serialize_model(const Graph& graph) {
   DataSection data;
 
   std::vector<flatbuffers::Offset<fb::Value>> values;
+  uint32_t version = 1;
   for (const Value& v : graph.values) {
     auto name = b.CreateString(v.name);
     auto shape = b.CreateVector(v.shape);
     fb::DataRef ref;
     if (v.is_constant()) ref = data.add(*v.constant);
-    values.push_back(fb::CreateValue(b, name, static_cast<fb::DType>(v.dtype), shape, v.is_constant() ? &ref : nullptr));
+    const bool bf16 = v.is_constant() && v.constant->stored_as_bf16();
+    check(!bf16 || v.dtype == DType::kFloat32,
+          "value '" + v.name + "': only a float32 constant can be stored as bfloat16");
+    values.push_back(fb::CreateValue(b, name, static_cast<fb::DType>(v.dtype), shape, v.is_constant() ? &ref : nullptr,
+                                     bf16 ? fb::DType::BFloat16 : fb::DType::Invalid));
+    if (bf16) version = 2;
   }
   std::vector<flatbuffers::Offset<fb::Node>> nodes;
   for (const Node& n : graph.nodes) {
@@ -116,7 +132,7 @@ std::vector<std::byte> serialize_model(const Graph& graph) {
   const uint32_t crc = static_cast<uint32_t>(
       crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(section.data()), section.size()));
 
-  auto model = fb::CreateModel(b, kModelFormatVersion, b.CreateVector(meta), fb_graph, section.size(), crc);
+  auto model = fb::CreateModel(b, version, b.CreateVector(meta), fb_graph, section.size(), crc);
   fb::FinishSizePrefixedModelBuffer(b, model);
 
   const size_t data_start = align_up(b.GetSize(), kTensorAlignment);

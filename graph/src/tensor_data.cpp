@@ -5,14 +5,45 @@
 
 namespace omni::graph {
 
-TensorData TensorData::copy_bytes(const std::byte* data, size_t size) {
+std::pair<std::shared_ptr<const void>, std::byte*> TensorData::allocate(size_t size) {
   constexpr size_t kAlign = 64;
   const size_t padded = (size + kAlign - 1) / kAlign * kAlign;
   void* buffer = std::aligned_alloc(kAlign, padded == 0 ? kAlign : padded);
   if (!buffer) throw std::bad_alloc();
-  if (size) std::memcpy(buffer, data, size);
   std::shared_ptr<const void> owner(buffer, [](const void* p) { std::free(const_cast<void*>(p)); });
-  return TensorData(std::move(owner), static_cast<const std::byte*>(buffer), size);
+  return {std::move(owner), static_cast<std::byte*>(buffer)};
+}
+
+TensorData TensorData::copy_bytes(const std::byte* data, size_t size) {
+  auto [owner, bytes] = allocate(size);
+  if (size) std::memcpy(bytes, data, size);
+  return TensorData(std::move(owner), bytes, size);
+}
+
+TensorData TensorData::bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count) {
+  TensorData t(std::move(owner), halves, count * sizeof(float));
+  t.bf16_ = std::make_shared<Widening>(halves, count);
+  return t;
+}
+
+TensorData TensorData::bf16_copy_of(std::span<const uint16_t> halves) {
+  TensorData copy = copy_of(halves);
+  return bf16_alias(copy.owner_, copy.data_, halves.size());
+}
+
+const std::byte* TensorData::Widening::widened() {
+  std::call_once(once_, [this] {
+    auto [owner, bytes] = allocate(count_ * sizeof(float));
+    for (size_t i = 0; i < count_; ++i) {
+      uint16_t half = 0;
+      std::memcpy(&half, halves_ + i * sizeof half, sizeof half);
+      const uint32_t bits = uint32_t{half} << 16;  // exact: a bfloat16 is a float's top half
+      std::memcpy(bytes + i * sizeof bits, &bits, sizeof bits);
+    }
+    owner_ = std::move(owner);
+    floats_.store(bytes, std::memory_order_release);
+  });
+  return floats_.load(std::memory_order_acquire);
 }
 
 }  // namespace omni::graph

@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <string>
 
+#include "constant_matrix.h"
 #include "omni/graph/spatial.h"
 #include "omni/kernels/cpu_features.h"
 #include "omni/kernels/parallel_for.h"
@@ -140,11 +141,12 @@ std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
                   pixel_rows_cycles(*by_pixels, pixels, s->filters, k) <
                       gemm_cycles(*by_filters, s->filters, pixels, k);
   // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
-  const gemm::MatrixView weights = {ctx.input(1).constant->as<float>(), k, 1};
+  const gemm::MatrixView weights = gemm::constant_matrix(*ctx.input(1).constant, kOperands, k, 1);
+  s->set_packed(1);
   if (s->pixel_rows) {
     s->plan = SgemmPlan(by_pixels, pixels, s->filters, k);
     s->packed_w = gemm::AlignedFloats(s->plan.packed_b_floats());
-    s->plan.pack_b({weights.data, weights.col_stride, weights.row_stride}, s->packed_w.data());  // W^T
+    s->plan.pack_b(weights.transposed(), s->packed_w.data());  // W^T
     s->packed_floats = s->plan.packed_a_floats();
     s->transposed_floats = static_cast<size_t>(gemm::ceil_div(pixels * s->filters, 16) * 16);
   } else {

@@ -216,6 +216,7 @@ template <Isa kIsa> std::unique_ptr<KernelState> prepare_winograd(const PrepareC
   s->v_stride = odd_cache_lines(s->plan.packed_b_floats());
   // U[p] = G g G^T for every filter and channel, then each point's [K x C] packed.
   const float* w = ctx.input(1).constant->as<float>();
+  s->set_packed(1);
   const int64_t filter_channels = s->filters * s->channels;
   std::vector<float> u(static_cast<size_t>(kPoints * filter_channels));
   float tile[kPoints];

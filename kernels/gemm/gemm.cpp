@@ -10,6 +10,7 @@
 // Both forms are one template over the packed operands.
 #include <algorithm>
 
+#include "constant_matrix.h"
 #include "omni/kernels/cpu_features.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
@@ -66,11 +67,15 @@ template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepa
   s->b_constant = ctx.input(1).is_constant();
   if (s->a_constant) {
     s->packed_a = gemm::AlignedFloats(s->plan.packed_a_floats());
-    s->plan.pack_a({ctx.input(0).constant->as<float>(), s->a.row_stride, s->a.col_stride}, s->packed_a.data());
+    s->plan.pack_a(gemm::constant_matrix(*ctx.input(0).constant, kOperands, s->a.row_stride, s->a.col_stride),
+                   s->packed_a.data());
+    s->set_packed(0);
   }
   if (s->b_constant) {
     s->packed_b = gemm::AlignedFloats(s->plan.packed_b_floats());
-    s->plan.pack_b({ctx.input(1).constant->as<float>(), s->b.row_stride, s->b.col_stride}, s->packed_b.data());
+    s->plan.pack_b(gemm::constant_matrix(*ctx.input(1).constant, kOperands, s->b.row_stride, s->b.col_stride),
+                   s->packed_b.data());
+    s->set_packed(1);
   }
   s->pack_floats = (s->a_constant ? 0 : s->plan.packed_a_floats()) + (s->b_constant ? 0 : s->plan.packed_b_floats());
 

@@ -6,6 +6,7 @@
 // over the threads together.
 #include <algorithm>
 
+#include "constant_matrix.h"
 #include "omni/kernels/broadcast.h"
 #include "omni/kernels/cpu_features.h"
 #include "omni/kernels/parallel_for.h"
@@ -65,10 +66,11 @@ template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepa
   s->b_constant = ctx.input(1).is_constant();
   if (s->b_constant) {
     s->packed_b = gemm::AlignedFloats(b_floats * static_cast<size_t>(s->b_matrices));
-    const float* data = ctx.input(1).constant->as<float>();
     for (int64_t i = 0; i < s->b_matrices; ++i) {
-      s->plan.pack_b({data + i * s->k * s->n, s->n, 1}, s->packed_b.data() + static_cast<size_t>(i) * b_floats);
+      s->plan.pack_b(gemm::constant_matrix(*ctx.input(1).constant, kOperands, s->n, 1, i * s->k * s->n),
+                     s->packed_b.data() + static_cast<size_t>(i) * b_floats);
     }
+    s->set_packed(1);
   }
   const size_t gemms = s->a_offset.size();
   s->scratch_bytes =

@@ -150,6 +150,23 @@ void pack_bf16_pairs(const SgemmMicroKernelInfo& kernel, const float* base, int6
   }
 }
 
+// pack_bf16_pairs for elements that are bfloat16 already (MatrixView::bf16): packed as they
+// are. At load only (constants), so plain scalar code.
+void pack_stored_bf16_pairs(const uint16_t* base, int64_t line_stride, int64_t k_stride, int64_t k, int64_t first_step,
+                            int64_t steps, int64_t count, int64_t width, float* out) {
+  for (int64_t step = 0; step < steps; ++step, out += width) {
+    const int64_t k0 = 2 * (first_step + step);
+    const uint16_t* even = base + k0 * k_stride;
+    const bool has_odd = k0 + 1 < k;
+    for (int64_t l = 0; l < count; ++l) {
+      const uint32_t odd = has_odd ? even[l * line_stride + k_stride] : 0u;
+      const uint32_t word = uint32_t{even[l * line_stride]} | odd << 16;
+      std::memcpy(out + l, &word, sizeof word);
+    }
+    std::fill(out + count, out + width, 0.0f);
+  }
+}
+
 // A whole panel of a row-major A (MR rows, kc columns from src, rows row_stride apart): k by
 // k, the MR values of one k written together, so the stores stream instead of striding.
 template <int MR>
@@ -169,7 +186,11 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_a + a_block_offset(p, kb);
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
-      pack_bf16_pairs(*kernel_, a.data + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
+      if (a.bf16) {
+        pack_stored_bf16_pairs(a.bf16 + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
+      } else {
+        pack_bf16_pairs(*kernel_, a.data + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
+      }
       continue;
     }
     if (rows == mr && a.col_stride == 1) {
@@ -210,7 +231,11 @@ void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_b + b_block_offset(q, kb);
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
-      pack_bf16_pairs(*kernel_, b.data + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      if (b.bf16) {
+        pack_stored_bf16_pairs(b.bf16 + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      } else {
+        pack_bf16_pairs(*kernel_, b.data + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      }
       continue;
     }
     if (b.col_stride == 1) {  // rows of B are contiguous: copy the panel's part of each

@@ -111,12 +111,15 @@ inline const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
 }
 
 // Element (r, c) of a source matrix is data[r * row_stride + c * col_stride] (transposes are
-// strides).
+// strides). Or, for the packers of bf16 kernels only, the bits of a bfloat16 at the same index
+// of `bf16` (a constant stored so, graph::TensorData::stored_as_bf16), packed as it is.
 struct MatrixView {
   const float* data = nullptr;
   int64_t row_stride = 0;
   int64_t col_stride = 1;
+  const uint16_t* bf16 = nullptr;  // set: the elements (data is unused)
   float at(int64_t r, int64_t c) const { return data[r * row_stride + c * col_stride]; }
+  MatrixView transposed() const { return {data, col_stride, row_stride, bf16}; }
 };
 
 inline int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }

@@ -178,11 +178,21 @@ void Session::Impl::plan(const SessionOptions& options) {
   if (!arena) throw std::bad_alloc();
   std::memset(arena.get(), 0, arena_bytes);
 
+  // A constant that every step reading it packed at prepare (KernelState::packed) is left
+  // unbound: one stored as bfloat16 is then never widened to float32.
+  std::vector<bool> read_at_run(graph.values.size(), false);
+  for (graph::ValueId id : graph.outputs) read_at_run[id] = true;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const graph::Node& node = graph.nodes[order[k]];
+    for (size_t i = 0; i < node.inputs.size(); ++i) {
+      if (node.has_input(i) && !steps[k].state->packed(i)) read_at_run[node.inputs[i]] = true;
+    }
+  }
   value_data.assign(graph.values.size(), nullptr);
   for (size_t id = 0; id < graph.values.size(); ++id) {
     const graph::Value& v = graph.values[id];
     if (v.is_constant()) {
-      value_data[id] = const_cast<std::byte*>(v.constant->data());  // kernels never write inputs
+      if (read_at_run[id]) value_data[id] = const_cast<std::byte*>(v.constant->data());  // kernels never write inputs
     } else if (request_of[id] != kUnplanned) {
       value_data[id] = arena.get() + memory.offsets[request_of[id]];
     }

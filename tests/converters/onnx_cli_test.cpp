@@ -183,6 +183,39 @@ TEST_F(OnnxCli, PrecisionBf16StoresTheLayersBelowTheHeadAndReportsTheirAccuracy)
   EXPECT_EQ(precision_of(g, "head"), "float32");
 }
 
+TEST_F(OnnxCli, PrecisionBf16StoresAsBfloat16TheWeightsOnlyBf16KernelsRead) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "bf16 kernels are x86's: elsewhere no weight is stored as bfloat16";
+#endif
+  auto stored_as_bf16 = [](const graph::Graph& g, const std::string& name) {
+    return g.value(g.find_value(name)).constant->stored_as_bf16();
+  };
+  fs::path in = write_model("two.onnx", two_layers()), out = dir_ / "two.omni";
+  Result r = convert(in.string() + " -o " + out.string() + " --precision bf16");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 weight stored as bfloat16 (read only by bf16 kernels): 0.0 MB less"), std::string::npos)
+      << r.out;
+  graph::Graph g = graph::read_model_file(out.string());
+  EXPECT_TRUE(stored_as_bf16(g, "w1"));   // the body's, in bf16
+  EXPECT_FALSE(stored_as_bf16(g, "w2"));  // the head's, float32
+
+  // One weight read by the bf16 body and by the float32 head stays float32.
+  OnnxModel shared(13, "shared_weight");
+  shared.input("x", TensorProto::FLOAT, {1, 2});
+  set_floats(shared.initializer("w"), {2, 2}, {0.1f, 0.2f, 0.3f, 0.4f});
+  shared.node("Gemm", {"x", "w"}, {"h"}, "body");
+  shared.node("Gemm", {"h", "w"}, {"y"}, "head");
+  shared.output("y");
+  in = write_model("shared.onnx", shared);
+  out = dir_ / "shared.omni";
+  r = convert(in.string() + " -o " + out.string() + " --precision bf16");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("stored as bfloat16"), std::string::npos) << r.out;
+  g = graph::read_model_file(out.string());
+  EXPECT_EQ(precision_of(g, "body"), "bfloat16");
+  EXPECT_FALSE(stored_as_bf16(g, "w"));
+}
+
 TEST_F(OnnxCli, PrecisionBf16SaysWhichLayersHaveNoBf16KernelHere) {
   // A 1x1 conv of 4 filters (bf16 convs need 64: conv.cpp) below a Gemm head.
   OnnxModel m(13, "small_conv");
@@ -200,7 +233,9 @@ TEST_F(OnnxCli, PrecisionBf16SaysWhichLayersHaveNoBf16KernelHere) {
                        "here, having no bf16 kernel"),
             std::string::npos)
       << r.out;
-  EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "body"), "bfloat16");  // as asked: stored
+  const graph::Graph g = graph::read_model_file(out.string());
+  EXPECT_EQ(precision_of(g, "body"), "bfloat16");  // as asked: stored
+  EXPECT_FALSE(g.value(g.find_value("w")).constant->stored_as_bf16()) << "read by a float32 kernel here";
 }
 
 TEST_F(OnnxCli, PrecisionAutoKeepsALayerThatBf16WouldPushOverTheBound) {

@@ -191,10 +191,37 @@ TEST(ModelLoader, RejectsGraphsThatDoNotValidate) {
   EXPECT_NE(error_of(serialize_model(g)).find("rank 17"), std::string::npos);
 }
 
+uint32_t format_version_of(const std::vector<std::byte>& bytes) {
+  return fb::GetSizePrefixedModel(bytes.data())->format_version();
+}
+
+TEST(ModelFile, StoresBf16ConstantsAsTheirHalvesInFormatVersion2) {
+  Graph g = sample_graph();
+  EXPECT_EQ(format_version_of(serialize_model(g)), 1u) << "a file without bfloat16 constants stays version 1";
+  // 1.5, -2, 3.25 as bfloat16: exactly representable.
+  const std::vector<uint16_t> halves = {0x3fc0, 0xc000, 0x4050};
+  g.value(g.find_value("w")).constant = TensorData::bf16_copy_of(halves);
+  const std::vector<std::byte> bytes = serialize_model(g);
+  EXPECT_EQ(format_version_of(bytes), 2u);
+
+  const Graph back = parse_bytes(bytes);
+  const TensorData& w = *back.value(back.find_value("w")).constant;
+  ASSERT_TRUE(w.stored_as_bf16());
+  EXPECT_EQ(w.size(), 3 * sizeof(float));
+  ASSERT_EQ(w.bf16_bytes().size(), halves.size() * sizeof(uint16_t));
+  EXPECT_EQ(std::memcmp(w.bf16_bytes().data(), halves.data(), w.bf16_bytes().size()), 0);
+  EXPECT_FALSE(w.widened());
+  EXPECT_EQ(std::vector<float>(w.as<float>(), w.as<float>() + 3), (std::vector<float>{1.5f, -2.0f, 3.25f}));
+  EXPECT_TRUE(w.widened());
+  EXPECT_FALSE(back.value(back.find_value("idx")).constant->stored_as_bf16());
+  EXPECT_EQ(serialize_model(back), bytes) << "written again, the same file";
+}
+
 // Hand-crafts a file with one constant value whose fields the test chooses.
 struct Craft {
   uint32_t version = kModelFormatVersion;
   uint8_t dtype = 1;
+  fb::DType stored = fb::DType::Invalid;
   std::vector<int64_t> shape = {4};
   uint64_t offset = 0;
   uint64_t size = 16;
@@ -204,7 +231,8 @@ struct Craft {
   std::vector<std::byte> bytes() const {
     flatbuffers::FlatBufferBuilder b;
     const fb::DataRef ref(offset, size);
-    auto value = fb::CreateValue(b, b.CreateString("c"), static_cast<fb::DType>(dtype), b.CreateVector(shape), &ref);
+    auto value =
+        fb::CreateValue(b, b.CreateString("c"), static_cast<fb::DType>(dtype), b.CreateVector(shape), &ref, stored);
     std::vector<flatbuffers::Offset<fb::Value>> values = {value};
     std::vector<int32_t> outputs = {0};
     auto graph = fb::CreateGraph(b, b.CreateVector(values), 0, 0, b.CreateVector(outputs));
@@ -228,6 +256,16 @@ TEST(ModelLoader, RejectsANodePrecisionNoKernelHas) {
 TEST(ModelLoader, AcceptsAWellCraftedFile) {
   const Graph g = parse_bytes(Craft{}.bytes());
   EXPECT_EQ(g.values[0].shape, (Shape{4}));
+  EXPECT_FALSE(g.values[0].constant->stored_as_bf16());
+  Craft c;
+  c.version = 1;
+  EXPECT_EQ(parse_bytes(c.bytes()).values[0].shape, (Shape{4})) << "version 1 is read too";
+  c = Craft{};
+  c.stored = fb::DType::BFloat16;
+  c.size = 8;
+  const Graph bf16 = parse_bytes(c.bytes());
+  EXPECT_TRUE(bf16.values[0].constant->stored_as_bf16());
+  EXPECT_EQ(bf16.values[0].constant->size(), 16u);
 }
 
 TEST(ModelLoader, RejectsHandCraftedBadFields) {
@@ -236,8 +274,19 @@ TEST(ModelLoader, RejectsHandCraftedBadFields) {
     EXPECT_NE(e.find(fragment), std::string::npos) << "got: '" << e << "', wanted: '" << fragment << "'";
   };
   Craft c;
-  c.version = 2;
-  expect(c, "unsupported model format version 2");
+  c.version = kModelFormatVersion + 1;
+  expect(c, "unsupported model format version 3 (this build reads versions 1 to 2)");
+  c.version = 0;
+  expect(c, "unsupported model format version 0");
+  c = Craft{};
+  c.stored = fb::DType::BFloat16;
+  expect(c, "holds 16 bytes but bfloat16[4] needs 8");
+  c.size = 8;
+  c.dtype = 7;  // int64
+  expect(c, "stored as dtype code 3, where only a float32 constant may be stored otherwise (as bfloat16)");
+  c = Craft{};
+  c.stored = fb::DType::Float16;
+  expect(c, "stored as dtype code 2");
   c = Craft{};
   c.dtype = 99;
   expect(c, "unknown dtype code 99");

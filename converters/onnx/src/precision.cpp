@@ -9,6 +9,8 @@
 
 #include "omni/error.h"
 #include "omni/graph/output_heads.h"
+#include "omni/kernels/half.h"
+#include "omni/kernels/precision.h"
 #include "omni/npy.h"
 #include "omni/omni.h"
 
@@ -198,6 +200,43 @@ std::vector<CalibrationSample> calibration_samples(const graph::Graph& graph,
   return samples;
 }
 
+namespace {
+
+// Rounds to bfloat16, and stores as bfloat16 (graph::TensorData::stored_as_bf16), each float32
+// constant that only layers running a bf16 kernel read, and only in operands those
+// kernels round (kernels::bf16_kernels_round_input): the kernels compute exactly what they did.
+template <typename RunsBf16>
+void store_bf16_weights(graph::Graph& graph, RunsBf16 runs_bf16, PrecisionReport& report) {
+  std::vector<int> uses(graph.values.size(), 0);
+  std::vector<bool> other_use(graph.values.size(), false);
+  for (graph::ValueId id : graph.outputs) other_use[static_cast<size_t>(id)] = true;
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    const graph::Node& node = graph.nodes[i];
+    for (size_t input = 0; input < node.inputs.size(); ++input) {
+      if (!node.has_input(input)) continue;
+      const auto id = static_cast<size_t>(node.inputs[input]);
+      ++uses[id];
+      if (!runs_bf16(i) || !kernels::bf16_kernels_round_input(node.op, input)) other_use[id] = true;
+    }
+  }
+  for (size_t id = 0; id < graph.values.size(); ++id) {
+    graph::Value& v = graph.values[id];
+    if (!v.is_constant() || v.dtype != DType::kFloat32 || v.constant->stored_as_bf16() || uses[id] == 0 ||
+        other_use[id]) {
+      continue;
+    }
+    const size_t count = v.constant->size() / sizeof(float);
+    const float* values = v.constant->as<float>();
+    std::vector<uint16_t> halves(count);
+    for (size_t k = 0; k < count; ++k) halves[k] = kernels::BFloat16::from_float(values[k]).bits;
+    v.constant = graph::TensorData::bf16_copy_of(halves);
+    ++report.bf16_weights;
+    report.bf16_weight_bytes_saved += count * sizeof(uint16_t);
+  }
+}
+
+}  // namespace
+
 PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
                                  void (*progress)(const std::string& message)) {
   check(!samples.empty(), "choosing a precision needs at least one calibration input");
@@ -285,6 +324,8 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     report.chosen_ms = result.median_ms;
   }
   for (size_t i = 0; i < graph.nodes.size(); ++i) graph.nodes[i].precision = runner.graph.nodes[i].precision;
+  store_bf16_weights(
+      graph, [&](size_t i) { return graph.nodes[i].precision == DType::kBFloat16 && has_bf16_kernel(i); }, report);
   return report;
 }
 
@@ -302,6 +343,12 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
     out += "; " + std::to_string(r.no_kernel) + " of them run float32 here, having no bf16 kernel";
   }
   out += "\n";
+  if (r.bf16_weights > 0) {
+    std::snprintf(line, sizeof(line),
+                  "           %d weight%s stored as bfloat16 (read only by bf16 kernels): %.1f MB less\n",
+                  r.bf16_weights, r.bf16_weights == 1 ? "" : "s", static_cast<double>(r.bf16_weight_bytes_saved) / 1e6);
+    out += line;
+  }
   std::snprintf(line, sizeof(line), "           on %zu %s: 1 thread %.3g ms at float32, %.3g ms as chosen (median runs)\n",
                 samples, calibrated ? "calibration inputs (--calibrate)" : "random inputs (standard normal, seed 0)",
                 r.fp32_ms, r.chosen_ms);

@@ -3,7 +3,8 @@
 // The loader treats every file as hostile: FlatBuffers verifier first, then every size,
 // offset, index, dtype and shape is checked, the data checksum compared, the graph
 // validated and its shapes re-inferred against the stored ones. Any problem throws an
-// omni::Error naming it. Constants alias the memory-mapped file (no copy).
+// omni::Error naming it. Constants alias the memory-mapped file (no copy), those stored as
+// bfloat16 too (TensorData::stored_as_bf16).
 #pragma once
 
 #include <cstddef>
@@ -17,7 +18,9 @@
 
 namespace omni::graph {
 
-inline constexpr uint32_t kModelFormatVersion = 1;
+// The newest format this build reads and writes. The writer writes the oldest version that
+// holds the graph: 1, or 2 where a constant is stored as bfloat16 (TensorData::stored_as_bf16).
+inline constexpr uint32_t kModelFormatVersion = 2;
 inline constexpr size_t kTensorAlignment = 64;
 
 // The whole file as bytes.

@@ -1,12 +1,22 @@
 // Constant tensor bytes with shared ownership. The bytes may live in a heap buffer (built by
 // a converter) or inside a memory-mapped model file (the loader); either way the owner is
 // kept alive by the shared_ptr, and nothing is copied.
+//
+// A float32 constant may be stored as bfloat16 (omni-convert stores so the weights that only
+// bf16 kernels read, which round them anyway): then the stored bytes are the top halves of
+// the floats. data() still gives the float32 bytes, widened exactly on the first call and kept
+// from then on; the bf16 kernels pack from bf16_values() instead, so in a session that runs
+// them the widened copy is never made.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace omni::graph {
@@ -25,14 +35,49 @@ class TensorData {
   }
   static TensorData copy_bytes(const std::byte* data, size_t size);
 
-  const std::byte* data() const { return data_; }
+  // Float32 values stored as bfloat16: `count` halves at `halves` (any alignment), aliased,
+  // keeping `owner` alive; or a copy of `halves`.
+  static TensorData bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count);
+  static TensorData bf16_copy_of(std::span<const uint16_t> halves);
+
+  // The float32 bytes (for a bfloat16-stored constant: widened on the first call).
+  const std::byte* data() const { return bf16_ ? bf16_->widened() : data_; }
   size_t size() const { return size_; }
-  template <typename T> const T* as() const { return reinterpret_cast<const T*>(data_); }
+  template <typename T>
+  const T* as() const {
+    return reinterpret_cast<const T*>(data());
+  }
+
+  // Whether the bytes are stored as bfloat16; then bf16_bytes() are the stored bytes (size() / 2
+  // of them, the bits of element i at 2 * i, little-endian) and widened() says whether data()
+  // has made the float32 copy.
+  bool stored_as_bf16() const { return bf16_ != nullptr; }
+  std::span<const std::byte> bf16_bytes() const { return {data_, size_ / 2}; }
+  bool widened() const { return bf16_ && bf16_->is_widened(); }
 
  private:
+  // The float32 copy of a bfloat16-stored constant, made once (thread-safe) and shared by
+  // every copy of the TensorData.
+  class Widening {
+   public:
+    Widening(const std::byte* halves, size_t count) : halves_(halves), count_(count) {}
+    const std::byte* widened();
+    bool is_widened() const { return floats_.load(std::memory_order_acquire) != nullptr; }
+
+   private:
+    const std::byte* halves_;
+    size_t count_;
+    std::once_flag once_;
+    std::shared_ptr<const void> owner_;  // of floats_
+    std::atomic<const std::byte*> floats_{nullptr};
+  };
+
+  static std::pair<std::shared_ptr<const void>, std::byte*> allocate(size_t size);
+
   std::shared_ptr<const void> owner_;
-  const std::byte* data_ = nullptr;
-  size_t size_ = 0;
+  const std::byte* data_ = nullptr;  // the stored bytes
+  size_t size_ = 0;                  // of the float32 view
+  std::shared_ptr<Widening> bf16_;   // set: stored as bfloat16
 };
 
 }  // namespace omni::graph

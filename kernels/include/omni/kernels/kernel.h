@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string_view>
@@ -28,6 +29,12 @@ namespace omni::kernels {
 struct KernelState {
   virtual ~KernelState() = default;
   size_t scratch_bytes = 0;  // arena bytes run() may use as RunContext::scratch
+  // Bit i: input i is a constant that prepare() packed into this state, so run() never reads
+  // it. A Session then need not bind it: a constant stored as bfloat16 that every reader
+  // packed is never widened to float32 (graph::TensorData::stored_as_bf16).
+  uint64_t packed_constant_inputs = 0;
+  void set_packed(size_t input) { packed_constant_inputs |= uint64_t{1} << input; }
+  bool packed(size_t input) const { return input < 64 && (packed_constant_inputs >> input & 1) != 0; }
 };
 
 class PrepareContext {

@@ -12,6 +12,7 @@
 // compute in float32 either way.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string_view>
 
@@ -21,5 +22,11 @@ enum class Precision { kFloat32, kBf16 };
 
 std::string_view precision_name(Precision precision);  // "fp32", "bf16"
 std::optional<Precision> parse_precision(std::string_view name);
+
+// Whether the bf16 kernels of `op` round input `input` to bfloat16 as they pack it: Gemm's and
+// MatMul's A and B, a convolution's X and W (not a bias or a residual, added in float32). A
+// constant there may be stored rounded (omni-convert stores such weights as bfloat16) without
+// changing what the kernel computes.
+bool bf16_kernels_round_input(std::string_view op, size_t input);
 
 }  // namespace omni::kernels

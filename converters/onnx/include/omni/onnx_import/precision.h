@@ -58,13 +58,19 @@ struct PrecisionReport {
   int bf16_layers = 0;    // chosen
   int no_kernel = 0;      // of the non-heads, those with no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
+  // Float32 constants read only by layers running a bf16 kernel here, in operands those
+  // kernels round: rounded to bfloat16 and stored so in the model file (exactly what the
+  // kernels computed with anyway). Their number, and the bytes of file that saves.
+  int bf16_weights = 0;
+  size_t bf16_weight_bytes_saved = 0;
   double fp32_ms = 0.0, chosen_ms = 0.0;  // one thread, median over the samples
   std::vector<OutputError> outputs;
   bool within_bound() const;
 };
 
 // Sets graph.nodes[i].precision for `mode` and measures the result against float32 on the
-// samples (which must not be empty). The graph must be shape-inferred and valid (after the
+// samples (which must not be empty); then stores as bfloat16 the weights only bf16 kernels
+// read (PrecisionReport::bf16_weights). The graph must be shape-inferred and valid (after the
 // passes). `progress`, if given, is told each step of a long choice.
 PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
                                  void (*progress)(const std::string& message) = nullptr);

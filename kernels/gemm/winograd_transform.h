@@ -11,9 +11,10 @@
 // Transform point p = 6 r + q is row r (height), column q (width) of the 6 x 6 product.
 //
 // The input and output transforms work on segments of up to L consecutive tiles of one tile
-// row, one tile per vector lane (GCC vector extensions, so one template serves every ISA:
-// kernels/x86/winograd_f43_*.cpp and kernels/arm/winograd_f43_neon.cpp instantiate it under
-// their own -m flags, with their masked loads and stores). Tiles l of a segment start 4 l
+// row, one tile per vector lane: templates over a simd/vec.h struct (its masked loads and
+// stores, Shuffles, and the Vec operators), which kernels/x86/winograd_f43_*.cpp and
+// kernels/arm/winograd_f43_neon.cpp instantiate under their own -m flags (they define
+// OMNI_SIMD_BODY, as the other simd/ kernels' files do). Tiles l of a segment start 4 l
 // columns apart, so the windows' columns are the input row split by column mod 4 (shuffles),
 // and the outputs' columns interleave back into contiguous rows: no scalar gathers or
 // scatters. The weight transform runs once at load, in double.
@@ -22,8 +23,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
-#include <utility>
 
 #include "omni/kernels/cpu_features.h"
 
@@ -89,42 +88,17 @@ inline void winograd_f43_weight_transform(const float* g, float* u) {
     }
 }
 
-// Internal linkage: each ISA file gets its own copy, compiled with its own flags. The ISA
-// provides O: kLanes, load_range(p, lo, hi) (lanes [lo, hi) from p[lane], the others zero,
-// touching no other memory) and store_first(p, v, n) (lanes [0, n)).
+}  // namespace omni::kernels::gemm
+// The vector transforms, for the per-ISA files only (they define OMNI_SIMD_BODY): templates
+// over a simd/vec.h struct V, written with Vec's operators and simd::Shuffles<V>.
+#if defined(OMNI_SIMD_BODY)
+#include "simd/vec.h"
+
+namespace omni::kernels::gemm {
 namespace {
 namespace winograd_detail {
 
 #define OMNI_WINO_INLINE __attribute__((always_inline)) inline
-
-template <int L> struct Lanes {
-  typedef float Vec __attribute__((vector_size(L * sizeof(float))));
-  static Vec load(const float* p) {
-    Vec v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-  }
-  static void store(float* p, Vec v) { std::memcpy(p, &v, sizeof v); }
-  // Lane i of the result is lane f(i) of the concatenation (a, b); f is constexpr, so this is
-  // one shuffle instruction (GCC >= 12 and clang both have __builtin_shufflevector).
-  template <class F, int... I> static OMNI_WINO_INLINE Vec shuffle(Vec a, Vec b, F, std::integer_sequence<int, I...>) {
-    return __builtin_shufflevector(a, b, F{}(I)...);
-  }
-  template <class F> static OMNI_WINO_INLINE Vec shuffle(Vec a, Vec b, F f) {
-    return shuffle(a, b, f, std::make_integer_sequence<int, L>{});
-  }
-  // Lanes of the concatenation (a, b): even ones, odd ones; a and b interleaved (first and
-  // second half); shifted down by one with b[extra] last.
-  static OMNI_WINO_INLINE Vec evens(Vec a, Vec b) { return shuffle(a, b, [](int i) { return 2 * i; }); }
-  static OMNI_WINO_INLINE Vec odds(Vec a, Vec b) { return shuffle(a, b, [](int i) { return 2 * i + 1; }); }
-  static OMNI_WINO_INLINE Vec zip_lo(Vec a, Vec b) { return shuffle(a, b, [](int i) { return i / 2 + (i % 2) * L; }); }
-  static OMNI_WINO_INLINE Vec zip_hi(Vec a, Vec b) {
-    return shuffle(a, b, [](int i) { return L / 2 + i / 2 + (i % 2) * L; });
-  }
-  template <int kExtra> static OMNI_WINO_INLINE Vec shift_in(Vec a, Vec b) {
-    return shuffle(a, b, [](int i) { return i < L - 1 ? i + 1 : L + kExtra; });
-  }
-};
 
 // One 1-D B^T d over six vectors, in place.
 template <class Vec> OMNI_WINO_INLINE void input_1d(Vec* d) {
@@ -144,82 +118,85 @@ template <class Vec> OMNI_WINO_INLINE void output_1d(const Vec* m, Vec* y) {
   y[3] = d12 + 8.0f * d34 + m[5];
 }
 
-inline int clamp_lanes(int64_t x, int lanes) {
-  return static_cast<int>(std::min<int64_t>(std::max<int64_t>(x, 0), lanes));
+inline size_t clamp_lanes(int64_t x, int lanes) {
+  return static_cast<size_t>(std::min<int64_t>(std::max<int64_t>(x, 0), lanes));
 }
 
 // Row a of the windows: the 4n + 2 inputs from x0 as five vectors (masked loads do the
 // padding), split by column mod 4 (two rounds of even / odd), plus columns 4 and 5 of each
 // window (columns 0 and 1 shifted by one tile).
-template <class O, class V = Lanes<O::kLanes>>
+template <class V>
 OMNI_WINO_INLINE void load_window_row(const WinogradInputSegment& s, int64_t y, typename V::Vec* col) {
-  constexpr int L = O::kLanes;
+  constexpr int L = V::kLanes;
   using Vec = typename V::Vec;
+  using S = simd::Shuffles<V>;
   if (y < 0 || y >= s.in_h) {
-    for (int b = 0; b < 6; ++b) col[b] = Vec{};
+    for (int b = 0; b < 6; ++b) col[b] = V::zero();
     return;
   }
   const float* row = s.plane + y * s.in_w + s.x0;
   const int64_t first = std::max<int64_t>(0, -s.x0), end = std::min<int64_t>(s.in_w - s.x0, 4 * s.n + 2);
   Vec v[5];
   for (int k = 0; k < 5; ++k) {
-    const int lo = clamp_lanes(first - k * L, L), hi = clamp_lanes(end - k * L, L);
-    v[k] = lo < hi ? O::load_range(row + k * L, lo, hi) : Vec{};
+    const size_t lo = clamp_lanes(first - k * L, L), hi = clamp_lanes(end - k * L, L);
+    v[k] = lo < hi ? V::load_range(row + k * L, lo, hi) : V::zero();
   }
-  const Vec e01 = V::evens(v[0], v[1]), o01 = V::odds(v[0], v[1]);
-  const Vec e23 = V::evens(v[2], v[3]), o23 = V::odds(v[2], v[3]);
-  col[0] = V::evens(e01, e23), col[2] = V::odds(e01, e23);
-  col[1] = V::evens(o01, o23), col[3] = V::odds(o01, o23);
-  col[4] = V::template shift_in<0>(col[0], v[4]);
-  col[5] = V::template shift_in<1>(col[1], v[4]);
+  const Vec e01 = S::evens(v[0], v[1]), o01 = S::odds(v[0], v[1]);
+  const Vec e23 = S::evens(v[2], v[3]), o23 = S::odds(v[2], v[3]);
+  col[0] = S::evens(e01, e23), col[2] = S::odds(e01, e23);
+  col[1] = S::evens(o01, o23), col[3] = S::odds(o01, o23);
+  col[4] = S::template shift_in<0>(col[0], v[4]);
+  col[5] = S::template shift_in<1>(col[1], v[4]);
 }
 
-template <class O> void input_segment(const WinogradInputSegment& s) {
-  using V = Lanes<O::kLanes>;
+template <class V>
+void input_segment(const WinogradInputSegment& s) {
+  using Vec = typename V::Vec;
   // Rows first (d B, as each row is loaded), then columns: 36 vectors live between the two.
-  typename V::Vec h[6][6];
+  Vec h[6][6];
   for (int a = 0; a < 6; ++a) {
-    load_window_row<O>(s, s.y0 + a, h[a]);
+    load_window_row<V>(s, s.y0 + a, h[a]);
     input_1d(h[a]);
   }
   for (int q = 0; q < 6; ++q) {
-    typename V::Vec col[6];
+    Vec col[6];
     for (int a = 0; a < 6; ++a) col[a] = h[a][q];
     input_1d(col);
     for (int r = 0; r < 6; ++r) {
       float* dst = s.v + (6 * r + q) * s.point_stride;
-      s.n == O::kLanes ? V::store(dst, col[r]) : O::store_first(dst, col[r], s.n);
+      s.n == V::kLanes ? V::storeu(dst, col[r]) : V::store_partial(dst, col[r], static_cast<size_t>(s.n));
     }
   }
 }
 
-template <class O> void output_segment(const WinogradOutputSegment& s) {
-  constexpr int L = O::kLanes;
-  using V = Lanes<L>;
+template <class V>
+void output_segment(const WinogradOutputSegment& s) {
+  constexpr int L = V::kLanes;
   using Vec = typename V::Vec;
+  using S = simd::Shuffles<V>;
   Vec t[4][6];  // (A^T M)[i][q], a column of M at a time
   for (int q = 0; q < 6; ++q) {
     Vec col[6], y[4];
-    for (int r = 0; r < 6; ++r) col[r] = V::load(s.m + (6 * r + q) * s.point_stride);
+    for (int r = 0; r < 6; ++r) col[r] = V::loadu(s.m + (6 * r + q) * s.point_stride);
     output_1d(col, y);
     for (int i = 0; i < 4; ++i) t[i][q] = y[i];
   }
-  const Vec zero{};
+  const Vec zero = V::zero();
   for (int i = 0; i < s.rows; ++i) {
     Vec y[4];
     output_1d(t[i], y);
     // Tile l's column j is output column 4 l + j: interleave the four column vectors.
-    const Vec a_lo = V::zip_lo(y[0], y[2]), a_hi = V::zip_hi(y[0], y[2]);
-    const Vec b_lo = V::zip_lo(y[1], y[3]), b_hi = V::zip_hi(y[1], y[3]);
-    const Vec out[4] = {V::zip_lo(a_lo, b_lo), V::zip_hi(a_lo, b_lo), V::zip_lo(a_hi, b_hi), V::zip_hi(a_hi, b_hi)};
+    const Vec a_lo = S::zip_lo(y[0], y[2]), a_hi = S::zip_hi(y[0], y[2]);
+    const Vec b_lo = S::zip_lo(y[1], y[3]), b_hi = S::zip_hi(y[1], y[3]);
+    const Vec out[4] = {S::zip_lo(a_lo, b_lo), S::zip_hi(a_lo, b_lo), S::zip_lo(a_hi, b_hi), S::zip_hi(a_hi, b_hi)};
     float* row = s.y + i * s.out_w;
     const float* res = s.residual ? s.residual + i * s.out_w : nullptr;
     for (int k = 0; k < 4 && k * L < s.cols; ++k) {
-      const int n = std::min(L, s.cols - k * L);
+      const size_t n = static_cast<size_t>(std::min(L, s.cols - k * L));
       Vec x = out[k] + s.bias;
-      if (res) x += n == L ? V::load(res + k * L) : O::load_range(res + k * L, 0, n);
-      if (s.relu) x = x < zero ? zero : x;  // NaN stays NaN, like std::max(x, 0.0f)
-      n == L ? V::store(row + k * L, x) : O::store_first(row + k * L, x, n);
+      if (res) x += n == L ? V::loadu(res + k * L) : V::load_partial(res + k * L, n);
+      if (s.relu) x = V::select(V::less(x, zero), zero, x);  // NaN stays NaN, like std::max(x, 0.0f)
+      n == L ? V::storeu(row + k * L, x) : V::store_partial(row + k * L, x, n);
     }
   }
 }
@@ -227,6 +204,16 @@ template <class O> void output_segment(const WinogradOutputSegment& s) {
 #undef OMNI_WINO_INLINE
 
 }  // namespace winograd_detail
-}  // namespace
 
+// The transforms of one ISA's V.
+template <class V>
+constexpr WinogradF43Transforms make_winograd_f43_transforms(Isa isa) {
+  return {.isa = isa,
+          .lanes = V::kLanes,
+          .input = winograd_detail::input_segment<V>,
+          .output = winograd_detail::output_segment<V>};
+}
+
+}  // namespace
 }  // namespace omni::kernels::gemm
+#endif  // OMNI_SIMD_BODY

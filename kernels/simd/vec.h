@@ -8,7 +8,8 @@
 // into every lane), load(p) (p aligned to a whole vector), loadu(p), storeu(p, v),
 // load_partial(p, n) / store_partial(p, v, n) (the first n < kLanes lanes, touching nothing
 // beyond them; missing lanes read 0), load_even(p) = {p[0], p[2], ..., p[2 * (kLanes - 1)]}
-// (reads p[0 .. 2 * kLanes - 2] only), first_lanes(n) (a mask of lanes [0, n)); add, sub,
+// (reads p[0 .. 2 * kLanes - 2] only), load_range(p, lo, hi) (lanes [lo, hi) from p[lane],
+// the others 0, touching no other memory), first_lanes(n) (a mask of lanes [0, n)); add, sub,
 // mul, div, max (a > b ? a : b), min (a < b ? a : b), max_nan(acc, v) (the max where a NaN
 // in either makes NaN), fma(a, b, c) = a * b + c (one rounding), floor, less(a, b),
 // greater(a, b), select(m, a, b) = m ? a : b, pow2i(n) = 2^n for integral n in [-127, 127],
@@ -27,6 +28,10 @@
 // Vec). Bf16PairsWidened<V> and Avx512Bf16Pairs, at the end, are the bf16 operand policies;
 // store_bf16_pairs<V> packs two float32 rows of k, store_bf16_row_pairs<V> one row along k.
 //
+// Every Vec is a GCC vector type, so the arithmetic operators work on it too (the Winograd
+// transforms, gemm/winograd_transform.h, are written with them), and Shuffles<V> permutes the
+// lanes of two vectors in one instruction.
+//
 // Everything is in an anonymous namespace: each ISA file compiles its own copy, so no
 // function compiled with wider ISA flags can be merged into a narrower file by the linker.
 #pragma once
@@ -34,6 +39,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <utility>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -62,6 +68,9 @@ struct Avx2 {
     return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   }
   static Vec load_partial(const float* p, size_t n) { return _mm256_maskload_ps(p, lane_mask(n)); }
+  static Vec load_range(const float* p, size_t lo, size_t hi) {
+    return _mm256_maskload_ps(p, _mm256_andnot_si256(lane_mask(lo), lane_mask(hi)));
+  }
   static Mask first_lanes(size_t n) { return _mm256_castsi256_ps(lane_mask(n)); }
   static void store_partial(float* p, Vec v, size_t n) { _mm256_maskstore_ps(p, lane_mask(n), v); }
   static Vec load_even(const float* p) {
@@ -145,6 +154,9 @@ struct Avx512 {
   static void storeu(float* p, Vec v) { _mm512_storeu_ps(p, v); }
   static __mmask16 lane_mask(size_t n) { return static_cast<__mmask16>((1u << n) - 1); }
   static Vec load_partial(const float* p, size_t n) { return _mm512_maskz_loadu_ps(lane_mask(n), p); }
+  static Vec load_range(const float* p, size_t lo, size_t hi) {
+    return _mm512_maskz_loadu_ps(static_cast<__mmask16>(lane_mask(hi) & ~lane_mask(lo)), p);
+  }
   static Mask first_lanes(size_t n) { return lane_mask(n); }
   static void store_partial(float* p, Vec v, size_t n) { _mm512_mask_storeu_ps(p, lane_mask(n), v); }
   static Vec load_even(const float* p) {
@@ -225,6 +237,11 @@ struct Neon {
   static Vec load_partial(const float* p, size_t n) {
     float lanes[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     for (size_t i = 0; i < n; ++i) lanes[i] = p[i];
+    return vld1q_f32(lanes);
+  }
+  static Vec load_range(const float* p, size_t lo, size_t hi) {
+    float lanes[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    for (size_t i = lo; i < hi; ++i) lanes[i] = p[i];
     return vld1q_f32(lanes);
   }
   static void store_partial(float* p, Vec v, size_t n) {
@@ -333,6 +350,40 @@ struct Avx512Bf16Pairs {
   static __m512 fma(Operand a, Operand b, __m512 c) { return _mm512_dpbf16_ps(c, a, b); }
 };
 #endif
+
+// Lane permutations of the concatenation (a, b) of two vectors, each one shuffle instruction
+// (__builtin_shufflevector, GCC >= 12 and clang, with a constexpr lane map f: lane i of the
+// result is lane f(i) of (a, b)): the even lanes, the odd lanes, a and b interleaved from
+// their first or second halves, and a shifted down one lane with b[kExtra] last.
+template <class V>
+struct Shuffles {
+  using Vec = typename V::Vec;
+  static constexpr int L = V::kLanes;
+  template <class F, int... I>
+  __attribute__((always_inline)) static Vec shuffle(Vec a, Vec b, F, std::integer_sequence<int, I...>) {
+    return __builtin_shufflevector(a, b, F{}(I)...);
+  }
+  template <class F>
+  __attribute__((always_inline)) static Vec shuffle(Vec a, Vec b, F f) {
+    return shuffle(a, b, f, std::make_integer_sequence<int, L>{});
+  }
+  __attribute__((always_inline)) static Vec evens(Vec a, Vec b) {
+    return shuffle(a, b, [](int i) { return 2 * i; });
+  }
+  __attribute__((always_inline)) static Vec odds(Vec a, Vec b) {
+    return shuffle(a, b, [](int i) { return 2 * i + 1; });
+  }
+  __attribute__((always_inline)) static Vec zip_lo(Vec a, Vec b) {
+    return shuffle(a, b, [](int i) { return i / 2 + (i % 2) * L; });
+  }
+  __attribute__((always_inline)) static Vec zip_hi(Vec a, Vec b) {
+    return shuffle(a, b, [](int i) { return L / 2 + i / 2 + (i % 2) * L; });
+  }
+  template <int kExtra>
+  __attribute__((always_inline)) static Vec shift_in(Vec a, Vec b) {
+    return shuffle(a, b, [](int i) { return i < L - 1 ? i + 1 : L + kExtra; });
+  }
+};
 
 // exp(x), Cephes' single-precision polynomial: x = n ln2 + r (Cody-Waite, |r| <= ln2 / 2),
 // exp(r) by a degree-7 polynomial, times 2^n applied in two halves (so results between

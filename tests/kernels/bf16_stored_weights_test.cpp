@@ -1,8 +1,8 @@
 // Weights stored as bfloat16 (graph::TensorData::stored_as_bf16, what omni-convert --precision
 // bf16 writes): the bf16 kernels of Gemm, MatMul and Conv pack them straight from their bits.
 // Through the real session, on every ISA of this CPU:
-//   - bf16 kernels: outputs bitwise those of the same weights stored as float32 (the float32
-//     values of those bfloat16s), and the float32 copy is never made;
+//   - bf16 kernels (x86): outputs bitwise those of the same weights stored as float32 (the
+//     float32 values of those bfloat16s), and the float32 copy is never made;
 //   - float32 and reference kernels: the copy is made (once, by the first reader), and the
 //     outputs are again bitwise those of the float32 weights.
 #include <gtest/gtest.h>
@@ -75,11 +75,19 @@ Outcome run(const NodeCase& c, bool bf16_weights, const SessionOptions& options)
   return out;
 }
 
+#if defined(__x86_64__)
+constexpr bool kBf16Kernels = true;
+#else
+constexpr bool kBf16Kernels = false;
+#endif
+
 void expect_packed_from_bf16(const NodeCase& c, int weights) {
   for (Isa isa : optimized_isas()) {
     ScopedIsaCap cap(isa);
     SCOPED_TRACE(std::string("isa ") + std::string(kernels::isa_name(isa)));
+    // bf16 kernels are x86's: elsewhere a bf16 session runs the float32 ones (checked below).
     for (int threads : {1, 2}) {
+      if (!kBf16Kernels) break;
       const Outcome floats = run(c, false, fastest(threads, Precision::kBf16));
       const Outcome halves = run(c, true, fastest(threads, Precision::kBf16));
       EXPECT_NE(halves.kernel.find("bf16"), std::string::npos) << "chose " << halves.kernel;
@@ -101,9 +109,6 @@ void expect_packed_from_bf16(const NodeCase& c, int weights) {
 }
 
 TEST(Bf16StoredWeights, GemmPacksBothOperandsFromTheirBits) {
-#if !defined(__x86_64__)
-  GTEST_SKIP() << "bf16 kernels are x86's";
-#endif
   {
     SCOPED_TRACE("Linear: A [5, 37] x B^T [40, 37] + bias, K odd");
     NodeCase c{.op = "Gemm"};
@@ -131,9 +136,6 @@ TEST(Bf16StoredWeights, GemmPacksBothOperandsFromTheirBits) {
 }
 
 TEST(Bf16StoredWeights, MatMulPacksEachBatchOfBFromItsBits) {
-#if !defined(__x86_64__)
-  GTEST_SKIP() << "bf16 kernels are x86's";
-#endif
   NodeCase c{.op = "MatMul"};
   c.input(Tensor::f32({2, 7, 33}, random_floats(2 * 7 * 33, 8)));
   c.constant(Tensor::f32({2, 33, 65}, bf16_values(2 * 33 * 65, 9)));
@@ -141,9 +143,6 @@ TEST(Bf16StoredWeights, MatMulPacksEachBatchOfBFromItsBits) {
 }
 
 TEST(Bf16StoredWeights, ConvPacksItsFiltersFromTheirBits) {
-#if !defined(__x86_64__)
-  GTEST_SKIP() << "bf16 kernels are x86's";
-#endif
   struct Shape4 {
     int64_t c, h, w, m, k, stride;
   };

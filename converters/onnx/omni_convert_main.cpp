@@ -41,6 +41,10 @@ Options:
   --calibrate NAME=FILE.npy      calibration values of graph input NAME: one input's shape, or
                                  N of them stacked [N, ...]; repeat for each input (the same N).
                                  Default: 4 inputs of standard normal values (seed 0)
+  --calibrate DIR                a folder of NAME.npy files, one per graph input it calibrates:
+                                 what `omni-robot replay --set replay.calibration=N` writes
+                                 (DIR = its output folder's calibration/), the policy's inputs
+                                 at N steps of recorded episodes, as the closed loop feeds them
   --report                       print the ONNX model's producer, opset and graph name, the
                                  op counts and constant bytes before and after the passes
                                  (beside the ONNX initializers' bytes), the passes that
@@ -66,6 +70,7 @@ struct Args {
   bool report = false;
   omni::onnx_import::PrecisionMode precision = omni::onnx_import::PrecisionMode::kFp32;
   std::map<std::string, std::string> calibrate;  // input name -> .npy
+  std::string calibrate_dir;                     // or a folder of NAME.npy
   omni::onnx_import::ConvertOptions options;
 };
 
@@ -107,8 +112,13 @@ void set_precision(Args& args, const std::string& value) {
 
 void add_calibration(Args& args, const std::string& value) {
   const size_t eq = value.find('=');
+  if (eq == std::string::npos && !value.empty()) {
+    if (!args.calibrate_dir.empty()) throw UsageError{"--calibrate takes one folder"};
+    args.calibrate_dir = value;
+    return;
+  }
   if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
-    throw UsageError{"--calibrate wants NAME=FILE.npy, got '" + value + "'"};
+    throw UsageError{"--calibrate wants NAME=FILE.npy or a folder, got '" + value + "'"};
   }
   if (!args.calibrate.emplace(value.substr(0, eq), value.substr(eq + 1)).second) {
     throw UsageError{"--calibrate " + value.substr(0, eq) + " is given twice"};
@@ -160,7 +170,11 @@ std::optional<Args> parse_args(int argc, char** argv) {
   }
   args.input = positional[0];
   if (args.output.empty()) throw UsageError{"no output file given (-o OUT.omni)"};
-  if (!args.calibrate.empty() && args.precision == omni::onnx_import::PrecisionMode::kFp32) {
+  if (!args.calibrate.empty() && !args.calibrate_dir.empty()) {
+    throw UsageError{"--calibrate takes a folder or NAME=FILE.npy pairs, not both"};
+  }
+  if ((!args.calibrate.empty() || !args.calibrate_dir.empty()) &&
+      args.precision == omni::onnx_import::PrecisionMode::kFp32) {
     throw UsageError{"--calibrate is for a lower --precision (bf16 or auto)"};
   }
   return args;
@@ -221,11 +235,14 @@ int convert(const Args& args) {
   if (args.optimize) fired = omni::onnx_import::optimize(graph);
   std::string precision_report;
   if (args.precision != omni::onnx_import::PrecisionMode::kFp32) {
-    const auto samples = omni::onnx_import::calibration_samples(graph, args.calibrate);
+    const std::map<std::string, std::string> files =
+        args.calibrate_dir.empty() ? args.calibrate
+                                   : omni::onnx_import::calibration_files_in(graph, args.calibrate_dir);
+    const auto samples = omni::onnx_import::calibration_samples(graph, files);
     const auto report = omni::onnx_import::choose_precision(graph, args.precision, samples, [](const std::string& m) {
       std::fprintf(stderr, "omni-convert: precision: %s\n", m.c_str());
     });
-    precision_report = omni::onnx_import::describe(report, samples.size(), !args.calibrate.empty());
+    precision_report = omni::onnx_import::describe(report, samples.size(), !files.empty());
   }
   omni::graph::write_model_file(graph, args.output);
   std::fputs(precision_report.c_str(), stdout);

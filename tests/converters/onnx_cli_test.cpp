@@ -260,6 +260,17 @@ TEST_F(OnnxCli, PrecisionAutoKeepsALayerThatBf16WouldPushOverTheBound) {
       << r.out;
   EXPECT_NE(r.err.find("omni-convert: precision: "), std::string::npos) << r.err;  // progress
   EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "body"), "float32");
+
+  // The same input from a calibration folder (what omni-robot replay writes: NAME.npy).
+  fs::create_directories(dir_ / "calibration");
+  write_npy((dir_ / "calibration" / "x.npy").string(), DType::kFloat32, {1, 2}, values.data());
+  const Result from_folder =
+      convert(in.string() + " -o " + out.string() + " --precision auto --calibrate " + (dir_ / "calibration").string());
+  ASSERT_EQ(from_folder.exit_code, 0) << from_folder.err;
+  for (const char* line : {"precision: auto: 0 of 2 layers in bf16", "on 1 calibration inputs (--calibrate)",
+                           "output y: max |error| 0, mean 0 against float32 (bound 0.02: within)"}) {
+    EXPECT_NE(from_folder.out.find(line), std::string::npos) << from_folder.out;
+  }
 }
 
 TEST_F(OnnxCli, PrecisionAutoTakesWhatStaysWithinTheBound) {
@@ -294,6 +305,22 @@ TEST_F(OnnxCli, PrecisionErrorsNameWhatIsWrong) {
   r = convert(in + " -o " + out + " --precision auto --calibrate x=" + wrong);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("shape [1, 3] is neither the input's [1, 2] nor N of them"), std::string::npos) << r.err;
+  const std::string folder = (dir_ / "empty_folder").string();
+  fs::create_directories(folder);
+  r = convert(in + " -o " + out + " --precision auto --calibrate " + folder);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--calibrate " + folder + ": the folder holds none of the model's inputs (x.npy)"),
+            std::string::npos)
+      << r.err;
+  r = convert(in + " -o " + out + " --precision auto --calibrate " + folder + "_missing");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(": no such folder"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --precision auto --calibrate " + folder + " --calibrate x=" + wrong);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--calibrate takes a folder or NAME=FILE.npy pairs, not both"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --calibrate " + folder);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--calibrate is for a lower --precision"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
 }
 
@@ -313,7 +340,7 @@ TEST_F(OnnxCli, HelpDocumentsEveryFlag) {
   const Result r = convert("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"-o, --output", "--input-shape", "--no-optimize", "--precision fp32|bf16|auto",
-                           "--calibrate NAME=FILE.npy", "--report", "--help", "Exit status"}) {
+                           "--calibrate NAME=FILE.npy", "--calibrate DIR", "--report", "--help", "Exit status"}) {
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   }
 }

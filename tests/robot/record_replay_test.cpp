@@ -4,18 +4,20 @@
 // golden policy (tests/golden/omniadapt_tiny/act.onnx, converted by omni-convert): a finite
 // error table in replay.json, and bit-identical actions from two replays.
 #include <gtest/gtest.h>
-#include <opencv2/videoio.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
 
 #include "modes.h"
+#include "omni/npy.h"
 #include "record/episode_file.h"
 #include "record/motion_filter.h"
 #include "tiny_policy.h"
@@ -362,6 +364,74 @@ TEST_F(RecordReplay, ReplayGivesAFiniteErrorTableAndRepeatsBitForBit) {
   std::size_t frames = 0;
   while (video.read(frame)) ++frames;
   EXPECT_EQ(frames, total);
+}
+
+TEST_F(RecordReplay, ReplayWritesThePolicyInputsOfEvenlySpreadStepsForCalibration) {
+  ASSERT_EQ(record_status_, 0);
+  const std::string model = testing::tiny_policy_model();
+  ASSERT_FALSE(model.empty());
+  const fs::path out = temp_dir("replay_calibration");
+  std::string yaml = replay_config(model, recording_.string());
+  yaml.replace(yaml.find("actions: true"), 13, "actions: false, calibration: 5");
+  ASSERT_EQ(replay_into(out, yaml), 0);
+
+  std::vector<std::size_t> lengths;
+  for (int e = 0; e < 2; ++e) {
+    lengths.push_back(EpisodeReader((recording_ / ("episode_" + std::to_string(e) + ".hdf5")).string()).length());
+  }
+  const std::size_t total = lengths[0] + lengths[1];
+  const NpyArray images = read_npy((out / "calibration" / "images.npy").string());
+  const NpyArray qpos = read_npy((out / "calibration" / "qpos.npy").string());
+  EXPECT_EQ(images.dtype, DType::kUInt8);
+  EXPECT_EQ(images.shape, (std::vector<int64_t>{5, 1, 2, 3, 32, 40}));  // the tiny policy's 2 views
+  ASSERT_EQ(qpos.dtype, DType::kFloat32);
+  ASSERT_EQ(qpos.shape, (std::vector<int64_t>{5, 1, 13}));
+  // Sample k is step floor(k * total / 5): its recorded qpos, in float32 as the policy got it.
+  std::vector<double> recorded(13);
+  for (std::size_t k = 0; k < 5; ++k) {
+    const std::size_t step = k * total / 5;
+    const int e = step < lengths[0] ? 0 : 1;
+    EpisodeReader((recording_ / ("episode_" + std::to_string(e) + ".hdf5")).string())
+        .read_qpos(e == 0 ? step : step - lengths[0], recorded);
+    const float* row = reinterpret_cast<const float*>(qpos.data.data()) + k * 13;
+    for (std::size_t j = 0; j < 13; ++j) EXPECT_EQ(row[j], static_cast<float>(recorded[j])) << "sample " << k;
+  }
+  // The views as the policy saw them (masked: mostly black, not all).
+  const std::size_t per_sample = images.data.size() / 5;
+  for (std::size_t k = 0; k < 5; ++k) {
+    const auto first = images.data.begin() + static_cast<std::ptrdiff_t>(k * per_sample);
+    EXPECT_GT(std::count_if(first, first + static_cast<std::ptrdiff_t>(per_sample), [](uint8_t v) { return v > 0; }), 0)
+        << "sample " << k;
+  }
+  const YAML::Node report = YAML::LoadFile((out / "replay.json").string());
+  EXPECT_EQ(report["calibration_inputs"].as<int>(), 5);
+  EXPECT_EQ(report["calibration_files"].size(), 2u);
+
+  // What they are for: the policy's ONNX file converted in a lower precision, calibrated on them.
+  const fs::path converted = out / "tiny_auto.omni", log = out / "convert.txt";
+  const std::string command = "'" + testing::build_tool("omni-convert").string() + "' '" +
+                              (testing::golden_dir() / "act.onnx").string() + "' -o '" + converted.string() +
+                              "' --precision auto --calibrate '" + (out / "calibration").string() + "' > '" +
+                              log.string() + "' 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const std::vector<char> text = file_bytes(log);
+  EXPECT_NE(std::string(text.begin(), text.end()).find("on 5 calibration inputs (--calibrate)"), std::string::npos)
+      << std::string(text.begin(), text.end());
+  EXPECT_TRUE(fs::exists(converted));
+
+  // Asked for more than there are steps: one per step.
+  const fs::path few = temp_dir("replay_calibration_few");
+  yaml = replay_config(model, (recording_ / "episode_0.hdf5").string());
+  yaml.replace(yaml.find("actions: true"), 13, "actions: false, max_steps: 3, calibration: 10");
+  ASSERT_EQ(replay_into(few, yaml), 0);
+  EXPECT_EQ(read_npy((few / "calibration" / "qpos.npy").string()).shape, (std::vector<int64_t>{3, 1, 13}));
+  yaml.replace(yaml.find("calibration: 10"), 15, "calibration: -1");
+  try {
+    replay_into(temp_dir("replay_calibration_bad"), yaml);
+    ADD_FAILURE() << "a negative replay.calibration was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("replay.calibration"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(RecordReplay, ReplayRejectsEpisodesThatDoNotFitThePolicy) {

@@ -151,3 +151,5 @@ eval:                         # omni-robot eval (eval/eval_mode.cpp)
 replay:                       # omni-robot replay (record/replay_mode.cpp)
   episodes: ../../../build/demo/episodes   # what scripts/demo.sh records
   max_steps: 150              # per episode (0 = all)
+  calibration: 0              # N > 0: also write N policy inputs to calibration/ for
+                              #   omni-convert --precision auto --calibrate DIR/calibration

@@ -16,25 +16,29 @@
 //                                 #   the first action, then the ensembled one, for bit-exact
 //                                 #   comparison of two replays (cmp)
 //     max_steps: 0                # per episode, 0 = all
+//     calibration: 0              # N > 0: also write N of the policy's inputs, spread over the
+//                                 #   replayed steps, to calibration/ (images.npy, qpos.npy) for
+//                                 #   omni-convert --calibrate (record/calibration_inputs.h)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 #include <limits>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/config_path.h"
-#include "omni/durable_file.h"
 #include "loop/action_log.h"
 #include "loop/control_loop.h"
 #include "loop/temporal_ensembler.h"
 #include "modes.h"
+#include "omni/durable_file.h"
 #include "policy/policy.h"
 #include "policy/policy_stage.h"
+#include "record/calibration_inputs.h"
 #include "record/episode_file.h"
 #include "vision/image_pipeline.h"
 #include "viz/annotator.h"
@@ -173,6 +177,8 @@ int run_replay(const Params& config, const AppOptions& options) {
   const bool write_actions = replay.flag("actions", true);
   const std::int64_t max_steps = replay.integer("max_steps", 0);
   if (max_steps < 0) replay.fail("max_steps", "must be 0 (all) or a number of steps");
+  const std::int64_t calibration_samples = replay.integer("calibration", 0);
+  if (calibration_samples < 0) replay.fail("calibration", "must be 0 (none) or a number of inputs to write");
   const LoopSettings loop = LoopSettings::from_config(config.child("rates"), config.child("smoothing"),
                                                       config.child("safety"), config.child("loop"));
   const std::vector<std::string> prompts = config.child("task").strings("keep", {});
@@ -223,8 +229,11 @@ int run_replay(const Params& config, const AppOptions& options) {
   // Every episode is opened and checked against the policy before the first inference (and
   // closed again: a data set of thousands of episodes must not hold thousands of files open).
   std::vector<std::vector<std::size_t>> cameras_of_views;  // [episode][view] -> camera index
+  std::size_t total_steps = 0;
   for (const std::string& file : files) {
     EpisodeReader reader(file);
+    total_steps +=
+        max_steps > 0 ? std::min<std::size_t>(reader.length(), static_cast<std::size_t>(max_steps)) : reader.length();
     check(reader.qpos_dim() == state_dim, file + ": qpos has " + std::to_string(reader.qpos_dim()) +
                                               " values per step, the policy's state " + std::to_string(state_dim));
     check(reader.action_dim() == action_dim, file + ": action has " + std::to_string(reader.action_dim()) +
@@ -244,6 +253,8 @@ int run_replay(const Params& config, const AppOptions& options) {
     std::printf("replay: %zu episode%s, policy %d views %dx%d, chunk %d\n", files.size(), files.size() == 1 ? "" : "s",
                 static_cast<int>(views), info.image_width, info.image_height, info.chunk_size);
   }
+  CalibrationInputs calibration((std::filesystem::path(output_dir) / "calibration").string(),
+                                static_cast<std::size_t>(calibration_samples), total_steps, info);
   bool stopped = false;
   for (std::size_t e = 0; e < files.size() && !stopped; ++e) {
     EpisodeReader reader(files[e]);  // checked above (its rows are size-checked on every read)
@@ -274,6 +285,7 @@ int run_replay(const Params& config, const AppOptions& options) {
       reader.read_qpos(t, qpos);
       ActTiming timing;
       policy_stage.act(observation, predicted, timing);
+      calibration.offer(static_cast<std::size_t>(global_step), policy.images(), policy.state());
       const std::span<const float> chunk = predicted;
       for (std::size_t d = 0; d < action_dim; ++d) first[d] = chunk[d];
       for (std::size_t i = 0; i < later_steps.size(); ++i) {
@@ -318,6 +330,7 @@ int run_replay(const Params& config, const AppOptions& options) {
   }
 
   const std::vector<std::string> pictures = annotator.finish();
+  const std::vector<std::string> calibration_files = calibration.finish();
   if (!options.quiet) {
     print_table(first_total, ensembled_total);
     for (std::size_t i = 0; i < later_steps.size(); ++i) {
@@ -341,6 +354,10 @@ int run_replay(const Params& config, const AppOptions& options) {
     for (std::size_t i = 0; i < action_files.size(); ++i) json << (i ? ", " : "") << json_string(action_files[i]);
     json << "],\n  \"pictures\": [";
     for (std::size_t i = 0; i < pictures.size(); ++i) json << (i ? ", " : "") << json_string(pictures[i]);
+    json << "],\n  \"calibration_inputs\": " << calibration.taken() << ",\n  \"calibration_files\": [";
+    for (std::size_t i = 0; i < calibration_files.size(); ++i) {
+      json << (i ? ", " : "") << json_string(calibration_files[i]);
+    }
     json << "]\n}\n";
     write_file_durably(json_path, json.str());
   }
@@ -348,6 +365,13 @@ int run_replay(const Params& config, const AppOptions& options) {
     std::printf("replay: wrote %s\n", json_path.c_str());
     if (!pictures.empty()) {
       std::printf("replay: pictures: %s and %zu more\n", pictures.front().c_str(), pictures.size() - 1);
+    }
+    if (!calibration_files.empty()) {
+      const std::string dir = std::filesystem::path(calibration_files.front()).parent_path().string();
+      std::printf(
+          "replay: %zu calibration inputs in %s (omni-convert MODEL.onnx -o OUT.omni --precision auto "
+          "--calibrate %s)\n",
+          calibration.taken(), dir.c_str(), dir.c_str());
     }
   }
   return 0;

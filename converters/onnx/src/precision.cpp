@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <random>
 #include <span>
 
@@ -198,6 +199,21 @@ std::vector<CalibrationSample> calibration_samples(const graph::Graph& graph,
     }
   }
   return samples;
+}
+
+std::map<std::string, std::string> calibration_files_in(const graph::Graph& graph, const std::string& dir) {
+  std::error_code ec;
+  check(std::filesystem::is_directory(dir, ec), "--calibrate " + dir + ": no such folder");
+  std::map<std::string, std::string> files;
+  std::string names;
+  for (graph::ValueId id : graph.inputs) {
+    const std::string& name = graph.value(id).name;
+    const std::filesystem::path path = std::filesystem::path(dir) / (name + ".npy");
+    if (std::filesystem::is_regular_file(path, ec)) files[name] = path.string();
+    names += (names.empty() ? "" : ", ") + name + ".npy";
+  }
+  check(!files.empty(), "--calibrate " + dir + ": the folder holds none of the model's inputs (" + names + ")");
+  return files;
 }
 
 namespace {

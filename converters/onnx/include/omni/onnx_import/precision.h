@@ -45,6 +45,11 @@ std::vector<CalibrationSample> calibration_samples(const graph::Graph& graph,
                                                    const std::map<std::string, std::string>& files,
                                                    int random_samples = 4);
 
+// The files of a calibration folder: DIR/NAME.npy for each graph input NAME that has one (what
+// `omni-robot replay` writes with replay.calibration). Throws omni::Error if `dir` is not a
+// folder or holds a file for none of the inputs.
+std::map<std::string, std::string> calibration_files_in(const graph::Graph& graph, const std::string& dir);
+
 struct OutputError {
   std::string name;
   double max_abs_error = 0.0, mean_abs_error = 0.0;

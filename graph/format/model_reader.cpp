@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -31,8 +32,9 @@ constexpr size_t kMaxRank = 16;
 
 class Reader {
  public:
-  Reader(std::shared_ptr<const void> owner, std::span<const std::byte> bytes, const fb::Model& model, size_t data_start)
-      : owner_(std::move(owner)), bytes_(bytes), model_(model), data_start_(data_start) {}
+  Reader(std::shared_ptr<const void> owner, std::span<const std::byte> bytes, const fb::Model& model, size_t data_start,
+         Backing backing)
+      : owner_(std::move(owner)), bytes_(bytes), model_(model), data_start_(data_start), backing_(backing) {}
 
   Graph read() {
     Graph g;
@@ -109,7 +111,7 @@ class Reader {
     check(ref.size() == byte_size(shape, dtype), where + ": holds " + std::to_string(ref.size()) + " bytes but " +
                                                      std::string(dtype_name(dtype)) + to_string(shape) + " needs " +
                                                      std::to_string(byte_size(shape, dtype)));
-    return TensorData(owner_, bytes_.data() + data_start_ + ref.offset(), ref.size());
+    return TensorData(owner_, bytes_.data() + data_start_ + ref.offset(), ref.size(), backing_);
   }
 
   Value read_value(const fb::Value& fv, size_t index) {
@@ -126,7 +128,7 @@ class Reader {
           where + ": stored as dtype code " + std::to_string(static_cast<int>(fv.stored())) +
               ", where only a float32 constant may be stored otherwise (as bfloat16)");
     const TensorData halves = read_data(*fv.constant(), DType::kBFloat16, v.shape, where);
-    v.constant = TensorData::bf16_alias(owner_, halves.data(), halves.size() / sizeof(uint16_t));
+    v.constant = TensorData::bf16_alias(owner_, halves.data(), halves.size() / sizeof(uint16_t), backing_);
     return v;
   }
 
@@ -181,11 +183,23 @@ class Reader {
   std::span<const std::byte> bytes_;
   const fb::Model& model_;
   size_t data_start_;
+  Backing backing_;
 };
 
-}  // namespace
+// The data section's CRC-32. In a file mapping, 4 MiB at a time, each dropped from memory once
+// summed: loading does not hold the whole file (the kernels' prepare reads each weight back).
+uint32_t data_crc32(const std::byte* data, size_t size, Backing backing) {
+  constexpr size_t kChunk = size_t{4} << 20;
+  uLong crc = crc32_z(0, nullptr, 0);
+  for (size_t at = 0; at < size; at += kChunk) {
+    const size_t n = std::min(kChunk, size - at);
+    crc = crc32_z(crc, reinterpret_cast<const Bytef*>(data + at), n);
+    if (backing == Backing::kFileMapping) TensorData::release_file_pages(data + at, n);
+  }
+  return static_cast<uint32_t>(crc);
+}
 
-Graph parse_model(std::shared_ptr<const void> owner, std::span<const std::byte> bytes) {
+Graph parse(std::shared_ptr<const void> owner, std::span<const std::byte> bytes, Backing backing) {
   check(bytes.size() >= 8, "not an OminiAdapt model file: only " + std::to_string(bytes.size()) + " bytes");
   uint32_t fb_size = 0;
   std::memcpy(&fb_size, bytes.data(), sizeof fb_size);
@@ -208,13 +222,18 @@ Graph parse_model(std::shared_ptr<const void> owner, std::span<const std::byte> 
             " bytes, the file has " + std::to_string(bytes.size() > data_start ? bytes.size() - data_start : 0));
   check(reinterpret_cast<uintptr_t>(bytes.data() + data_start) % kTensorAlignment == 0,
         "model bytes are not 64-byte aligned in memory");
-  const uint32_t crc = static_cast<uint32_t>(
-      crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(bytes.data() + data_start), model.data_size()));
+  const uint32_t crc = data_crc32(bytes.data() + data_start, model.data_size(), backing);
   check(crc == model.data_crc32(), "corrupt model file: the data section's checksum does not match");
 
-  Graph g = Reader(std::move(owner), bytes, model, data_start).read();
+  Graph g = Reader(std::move(owner), bytes, model, data_start, backing).read();
   infer_shapes(g, ExistingShapes::kMustMatch);
   return g;
+}
+
+}  // namespace
+
+Graph parse_model(std::shared_ptr<const void> owner, std::span<const std::byte> bytes) {
+  return parse(std::move(owner), bytes, Backing::kMemory);
 }
 
 Graph read_model_file(const std::string& path) {
@@ -235,7 +254,7 @@ Graph read_model_file(const std::string& path) {
   check(map != MAP_FAILED, "cannot map model file '" + path + "': " + std::strerror(errno));
   std::shared_ptr<const void> owner(map, [size](const void* p) { ::munmap(const_cast<void*>(p), size); });
   try {
-    return parse_model(owner, std::span(static_cast<const std::byte*>(map), size));
+    return parse(owner, std::span(static_cast<const std::byte*>(map), size), Backing::kFileMapping);
   } catch (const Error& e) {
     throw Error("'" + path + "': " + e.what());
   }

@@ -1,5 +1,9 @@
 #include "omni/graph/tensor_data.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 
@@ -20,8 +24,9 @@ TensorData TensorData::copy_bytes(const std::byte* data, size_t size) {
   return TensorData(std::move(owner), bytes, size);
 }
 
-TensorData TensorData::bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count) {
-  TensorData t(std::move(owner), halves, count * sizeof(float));
+TensorData TensorData::bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count,
+                                  Backing backing) {
+  TensorData t(std::move(owner), halves, count * sizeof(float), backing);
   t.bf16_ = std::make_shared<Widening>(halves, count);
   return t;
 }
@@ -29,6 +34,18 @@ TensorData TensorData::bf16_alias(std::shared_ptr<const void> owner, const std::
 TensorData TensorData::bf16_copy_of(std::span<const uint16_t> halves) {
   TensorData copy = copy_of(halves);
   return bf16_alias(copy.owner_, copy.data_, halves.size());
+}
+
+void TensorData::release_pages() const {
+  if (backing_ == Backing::kFileMapping) release_file_pages(data_, stored_as_bf16() ? size_ / 2 : size_);
+}
+
+void TensorData::release_file_pages(const std::byte* data, size_t size) {
+  static const auto page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto start = reinterpret_cast<uintptr_t>(data);
+  const uintptr_t first = (start + page - 1) / page * page, end = (start + size) / page * page;
+  // Advice only: a failure leaves the pages where they are.
+  if (first < end) ::madvise(reinterpret_cast<void*>(first), end - first, MADV_DONTNEED);
 }
 
 const std::byte* TensorData::Widening::widened() {

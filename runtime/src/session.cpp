@@ -108,6 +108,11 @@ void Session::Impl::plan(const SessionOptions& options) {
     Step& step = steps[k];
     step.kernel = kernel;
     step.state = kernel->prepare(ctx);
+    // What the kernel packed it never reads again: in a mapped model file those pages go (the
+    // file gives them back to any later reader), so a session holds its weights once.
+    for (size_t i = 0; i < node.inputs.size(); ++i) {
+      if (step.state->packed(i)) graph.value(node.inputs[i]).constant->release_pages();
+    }
     step.label = node.label();
     step.node = order[k];
     // Graph outputs keep buffers of their own: the caller may write the next inputs, or

@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cctype>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <optional>
 
 #include "omni/graph/graph.h"
 #include "omni/graph/model_file.h"
@@ -162,6 +166,70 @@ TEST(Session, LoadsAModelFileAndReportsItsMetadataAndSteps) {
   ASSERT_EQ(s.steps().size(), 2u);
   EXPECT_EQ(s.steps()[0].kernel, "ref");
   EXPECT_NE(s.steps()[0].node.find("Relu"), std::string::npos);
+  std::filesystem::remove(path);
+}
+
+// The bytes of this process's mappings of `path` that are in its memory (/proc/self/smaps
+// "Rss:"), or nullopt where smaps does not list the file (an emulator's /proc).
+std::optional<size_t> resident_bytes_of(const std::string& path) {
+  std::ifstream smaps("/proc/self/smaps");
+  std::optional<size_t> total;
+  bool in_file = false;
+  for (std::string line; std::getline(smaps, line);) {
+    // A mapping's header, "start-end perms offset dev:inode ... path", has its first ':' after a
+    // space; its fields, "Rss:   12 kB", before.
+    const bool header =
+        !line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) && line.find(':') > line.find(' ');
+    if (header) {
+      in_file = line.size() >= path.size() && line.compare(line.size() - path.size(), path.size(), path) == 0;
+    } else if (in_file && line.rfind("Rss:", 0) == 0) {
+      total = total.value_or(0) + std::stoull(line.substr(4)) * 1024;
+    }
+  }
+  return total;
+}
+
+TEST(Session, HoldsAPackedWeightOnceDroppingItsPagesOfTheModelFile) {
+  // y = x W: 4 MiB of weights, which the optimized Gemm packs at load.
+  Graph g;
+  const ValueId x = g.add_input("x", DType::kFloat32, {1, 256});
+  const std::vector<float> w = testing::random_floats(256 * 4096, 7);
+  const ValueId weights = g.add_constant<float>("w", {256, 4096}, w);
+  const ValueId y = g.add_value("y", DType::kFloat32, {});
+  g.add_node("Gemm", {x, weights}, {y});
+  g.outputs = {y};
+  graph::infer_shapes(g);
+  const std::string path = std::filesystem::weakly_canonical(omni::testing::temp_path("packed_weight.omni")).string();
+  graph::write_model_file(g, path);
+  const size_t weight_bytes = w.size() * sizeof(float);
+
+  auto outputs = [&](Session& s) {
+    const std::vector<float> in = testing::random_floats(256, 8);
+    std::memcpy(s.input(0).data(), in.data(), in.size() * sizeof(float));
+    s.run();
+    const TensorView out = s.output(0);
+    return std::vector<uint8_t>(static_cast<const uint8_t*>(out.data()),
+                                static_cast<const uint8_t*>(out.data()) + out.bytes());
+  };
+  SessionOptions fastest;
+  fastest.kernels = KernelChoice::kFastest;
+  Session in_memory = Session::from_graph(g, fastest);
+  const std::vector<uint8_t> expected = outputs(in_memory);
+  {
+    Session loaded = Session::load(path, fastest);
+    ASSERT_NE(loaded.steps()[0].kernel, "ref");
+    EXPECT_EQ(outputs(loaded), expected);
+    const std::optional<size_t> resident = resident_bytes_of(path);
+    if (!resident) GTEST_SKIP() << "/proc/self/smaps does not list " << path;
+    EXPECT_LT(*resident, weight_bytes / 8) << "the packed weight's pages of the file stayed in memory";
+  }
+  // The reference Gemm reads W from the file on every run: its pages stay.
+  SessionOptions reference;
+  reference.kernels = KernelChoice::kReference;
+  Session loaded = Session::load(path, reference);
+  EXPECT_EQ(loaded.steps()[0].kernel, "ref");
+  outputs(loaded);
+  EXPECT_GE(resident_bytes_of(path).value_or(0), weight_bytes - 8192);
   std::filesystem::remove(path);
 }
 

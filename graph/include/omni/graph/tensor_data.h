@@ -21,12 +21,16 @@
 
 namespace omni::graph {
 
+// Where aliased bytes live. In a read-only file mapping (the loader's), pages nothing reads any
+// more may be dropped from memory (release_pages): the file gives them back if read again.
+enum class Backing { kMemory, kFileMapping };
+
 class TensorData {
  public:
   TensorData() = default;
   // Aliases `size` bytes at `data`, keeping `owner` alive.
-  TensorData(std::shared_ptr<const void> owner, const std::byte* data, size_t size)
-      : owner_(std::move(owner)), data_(data), size_(size) {}
+  TensorData(std::shared_ptr<const void> owner, const std::byte* data, size_t size, Backing backing = Backing::kMemory)
+      : owner_(std::move(owner)), data_(data), size_(size), backing_(backing) {}
 
   // Takes the bytes of a vector (a copy of `values`' storage, 64-byte aligned).
   template <typename T>
@@ -37,7 +41,8 @@ class TensorData {
 
   // Float32 values stored as bfloat16: `count` halves at `halves` (any alignment), aliased,
   // keeping `owner` alive; or a copy of `halves`.
-  static TensorData bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count);
+  static TensorData bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count,
+                               Backing backing = Backing::kMemory);
   static TensorData bf16_copy_of(std::span<const uint16_t> halves);
 
   // The float32 bytes (for a bfloat16-stored constant: widened on the first call).
@@ -54,6 +59,12 @@ class TensorData {
   bool stored_as_bf16() const { return bf16_ != nullptr; }
   std::span<const std::byte> bf16_bytes() const { return {data_, size_ / 2}; }
   bool widened() const { return bf16_ && bf16_->is_widened(); }
+
+  // In a file mapping: drops the whole pages of the stored bytes from this process's memory
+  // (madvise MADV_DONTNEED; a later read faults them back in from the file). For bytes a
+  // kernel has packed into its own state. Elsewhere: nothing.
+  void release_pages() const;
+  static void release_file_pages(const std::byte* data, size_t size);  // the same for any range
 
  private:
   // The float32 copy of a bfloat16-stored constant, made once (thread-safe) and shared by
@@ -77,6 +88,7 @@ class TensorData {
   std::shared_ptr<const void> owner_;
   const std::byte* data_ = nullptr;  // the stored bytes
   size_t size_ = 0;                  // of the float32 view
+  Backing backing_ = Backing::kMemory;
   std::shared_ptr<Widening> bf16_;   // set: stored as bfloat16
 };
 

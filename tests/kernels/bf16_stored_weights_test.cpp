@@ -108,30 +108,37 @@ void expect_packed_from_bf16(const NodeCase& c, int weights) {
   EXPECT_EQ(halves.output, floats.output) << "reference kernels";
 }
 
+// An operand of `shape`: a constant of bfloat16 values (a weight) or a runtime input.
+void add_operand(NodeCase& c, const Shape& shape, bool constant, uint32_t seed) {
+  const auto n = static_cast<size_t>(graph::numel(shape));
+  constant ? c.constant(Tensor::f32(shape, bf16_values(n, seed))) : c.input(Tensor::f32(shape, random_floats(n, seed)));
+}
+
 TEST(Bf16StoredWeights, GemmPacksBothOperandsFromTheirBits) {
-  {
-    SCOPED_TRACE("Linear: A [5, 37] x B^T [40, 37] + bias, K odd");
+  struct GemmCase {
+    const char* what;
+    Shape a;
+    bool a_constant;
+    Shape b;
+    bool b_constant;
+    const char* transpose;  // or nullptr
+    bool bias;
+  };
+  const GemmCase cases[] = {
+      {"Linear: A [5, 37] x B^T [40, 37] + bias, K odd", {5, 37}, false, {40, 37}, true, "transB", true},
+      {"constant A^T [33, 6] x runtime B [33, 19]", {33, 6}, true, {33, 19}, false, "transA", false},
+      {"both constant", {9, 16}, true, {16, 70}, true, nullptr, false},
+  };
+  uint32_t seed = 1;
+  for (const GemmCase& g : cases) {
+    SCOPED_TRACE(g.what);
     NodeCase c{.op = "Gemm"};
-    c.input(Tensor::f32({5, 37}, random_floats(5 * 37, 1)));
-    c.constant(Tensor::f32({40, 37}, bf16_values(40 * 37, 2)));
-    c.constant(Tensor::f32({40}, random_floats(40, 3)));  // float32 (the epilogue adds it)
-    c.attr("transB", int64_t{1});
-    expect_packed_from_bf16(c, 1);
-  }
-  {
-    SCOPED_TRACE("constant A^T [33, 6] x runtime B [33, 19]");
-    NodeCase c{.op = "Gemm"};
-    c.constant(Tensor::f32({33, 6}, bf16_values(33 * 6, 4)));
-    c.input(Tensor::f32({33, 19}, random_floats(33 * 19, 5)));
-    c.attr("transA", int64_t{1});
-    expect_packed_from_bf16(c, 1);
-  }
-  {
-    SCOPED_TRACE("both constant");
-    NodeCase c{.op = "Gemm"};
-    c.constant(Tensor::f32({9, 16}, bf16_values(9 * 16, 6)));
-    c.constant(Tensor::f32({16, 70}, bf16_values(16 * 70, 7)));
-    expect_packed_from_bf16(c, 2);
+    add_operand(c, g.a, g.a_constant, seed++);
+    add_operand(c, g.b, g.b_constant, seed++);
+    const int64_t n = g.transpose && std::string(g.transpose) == "transB" ? g.b[0] : g.b[1];
+    if (g.bias) c.constant(Tensor::f32({n}, random_floats(static_cast<size_t>(n), seed++)));  // float32: added
+    if (g.transpose) c.attr(g.transpose, int64_t{1});
+    expect_packed_from_bf16(c, (g.a_constant ? 1 : 0) + (g.b_constant ? 1 : 0));
   }
 }
 

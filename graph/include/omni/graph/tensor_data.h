@@ -5,7 +5,7 @@
 // A float32 constant may be stored as bfloat16 (omni-convert stores so the weights that only
 // bf16 kernels read, which round them anyway): then the stored bytes are the top halves of
 // the floats. data() still gives the float32 bytes, widened exactly on the first call and kept
-// from then on; the bf16 kernels pack from bf16_values() instead, so in a session that runs
+// from then on; the bf16 kernels pack from bf16_bytes() instead, so in a session that runs
 // them the widened copy is never made.
 #pragma once
 
@@ -39,7 +39,7 @@ class TensorData {
   }
   static TensorData copy_bytes(const std::byte* data, size_t size);
 
-  // Float32 values stored as bfloat16: `count` halves at `halves` (any alignment), aliased,
+  // Float32 values stored as bfloat16: `count` halves at `halves` (2-byte aligned), aliased,
   // keeping `owner` alive; or a copy of `halves`.
   static TensorData bf16_alias(std::shared_ptr<const void> owner, const std::byte* halves, size_t count,
                                Backing backing = Backing::kMemory);

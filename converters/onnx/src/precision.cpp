@@ -286,8 +286,12 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   auto first = [&](size_t count) { return std::span<const size_t>(candidates.data(), count); };
 
   size_t chosen = 0;
-  say("finding the layers with bf16 kernels here");
-  const std::vector<std::string> bf16_kernels = runner.kernels(kernels::Precision::kBf16);
+  // The kernels a bf16 session picks (fp32 mode needs none: every layer stays float32).
+  std::vector<std::string> bf16_kernels(graph.nodes.size());
+  if (mode != PrecisionMode::kFp32) {
+    say("finding the layers with bf16 kernels here");
+    bf16_kernels = runner.kernels(kernels::Precision::kBf16);
+  }
   auto has_bf16_kernel = [&](size_t i) { return bf16_kernels[i].find("bf16") != std::string::npos; };
   if (mode == PrecisionMode::kBf16) {
     chosen = candidates.size();

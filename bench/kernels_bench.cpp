@@ -67,7 +67,11 @@ void sgemm_bench(benchmark::State& state, const kernels::gemm::SgemmMicroKernelI
   std::vector<float> a(static_cast<size_t>(shape.m * shape.k), 0.5f), b(static_cast<size_t>(shape.k * shape.n), 0.25f);
   std::vector<float> c(static_cast<size_t>(shape.m * shape.n));
   AlignedFloats packed_b(plan.packed_b_floats()), scratch(plan.packed_a_floats());
-  plan.pack_b({b.data(), shape.n, 1}, packed_b.data());
+  // int8 kernels: B's weights as quantized bytes (A's floats are quantized as they are packed).
+  const std::vector<int8_t> b_s8(b.size(), 32);
+  MatrixView b_view{b.data(), shape.n, 1};
+  if (uk->operands == PackedOperands::kU8S8Quads) b_view = {.row_stride = shape.n, .s8 = b_s8.data()};
+  plan.pack_b(b_view, packed_b.data());
   const SgemmEpilogue ep;
   const double cpu_start = process_cpu_seconds();
   for (auto _ : state) {

@@ -25,7 +25,11 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
                               COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mfma")
   set_source_files_properties(${OMNI_AVX512BF16_SOURCES} PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mfma;-mavx512bf16")
-  list(APPEND OMNI_KERNEL_SOURCES ${OMNI_AVX2_SOURCES} ${OMNI_AVX512_SOURCES} ${OMNI_AVX512BF16_SOURCES})
+  file(GLOB OMNI_AVX512VNNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/x86/*_avx512vnni.cpp)
+  set_source_files_properties(${OMNI_AVX512VNNI_SOURCES} PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mfma;-mavx512vnni")
+  list(APPEND OMNI_KERNEL_SOURCES ${OMNI_AVX2_SOURCES} ${OMNI_AVX512_SOURCES} ${OMNI_AVX512BF16_SOURCES}
+       ${OMNI_AVX512VNNI_SOURCES})
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
   file(GLOB OMNI_NEON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/arm/*_neon.cpp)
   list(APPEND OMNI_KERNEL_SOURCES ${OMNI_NEON_SOURCES})  # NEON is baseline aarch64

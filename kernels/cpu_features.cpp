@@ -37,6 +37,7 @@ CpuFeatures detect() {
   f.avx2_fma = avx2 && fma && os_ymm;
   const bool avx512 = (ebx & bit_AVX512F) && (ebx & bit_AVX512BW) && (ebx & bit_AVX512DQ) && (ebx & bit_AVX512VL);
   f.avx512 = f.avx2_fma && avx512 && os_zmm;
+  f.avx512_vnni = f.avx512 && (ecx & (1u << 11));
   if (f.avx512 && leaf7_subleaves >= 1 && __get_cpuid_count(7, 1, &eax, &ebx, &ecx, &edx)) f.avx512_bf16 = eax & (1u << 5);
   return f;
 }

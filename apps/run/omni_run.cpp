@@ -38,13 +38,16 @@ options:
   --reference            use the reference kernels only (the oracle; slow)
   --isa NAME             the best instruction set the kernels may use: avx512, avx2, neon or
                          reference (default: the CPU's best; OMNI_ISA caps it too)
-  --precision fp32|bf16  the arithmetic of Gemm, MatMul and the im2col/1x1 convolutions,
+  --precision fp32|bf16|int8
+                         the arithmetic of Gemm, MatMul and the im2col/1x1 convolutions,
                          for every layer but the output heads (default: each layer's from
                          the model file, float32 unless omni-convert --precision lowered
                          it); bf16 rounds their operands to bfloat16 and sums in float32
-                         (AVX512-BF16's vdpbf16ps where the CPU has it); every other op
-                         (Winograd convolutions and convolutions of fewer than 64 filters
-                         included) stays float32
+                         (AVX512-BF16's vdpbf16ps where the CPU has it); int8 quantizes the
+                         Gemm layers that carry a calibrated input_scale (omni-convert
+                         --precision int8) and sums in int32 (AVX512-VNNI), the others
+                         float32; every other op (Winograd convolutions and convolutions of
+                         fewer than 64 filters included) stays float32
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)
@@ -126,7 +129,7 @@ Options parse_args(int argc, char** argv) {
     } else if (a == "--precision") {
       const std::string v = next();
       const std::optional<omni::kernels::Precision> precision = omni::kernels::parse_precision(v);
-      if (!precision) usage_error("--precision takes fp32 or bf16, got '" + v + "'");
+      if (!precision) usage_error("--precision takes fp32, bf16 or int8, got '" + v + "'");
       o.session.precision = *precision;
     } else if (a == "--task") {
       o.task = next();
@@ -272,16 +275,20 @@ int run(const Options& o) {
   // The precision asked for, or without --precision the model's: float32, or the layers its
   // converter lowered (counted by the kernels that run them).
   const std::vector<omni::StepInfo> steps = session.steps();
-  const auto bf16_steps = std::count_if(steps.begin(), steps.end(), [](const omni::StepInfo& s) {
-    return s.kernel.find("bf16") != std::string::npos;
-  });
+  auto steps_with = [&](std::string_view dtype) {
+    return std::count_if(steps.begin(), steps.end(),
+                         [&](const omni::StepInfo& s) { return s.kernel.find(dtype) != std::string::npos; });
+  };
+  const auto bf16_steps = steps_with("bf16"), int8_steps = steps_with("qs8");
   const std::string precision = o.session.precision ? std::string(omni::kernels::precision_name(*o.session.precision))
-                                : bf16_steps == 0     ? "fp32"
-                                                      : "mixed";
+                                : bf16_steps + int8_steps == 0 ? "fp32"
+                                                               : "mixed";
   nlohmann::json outputs = nlohmann::json::array();
   if (!o.json) {
-    const std::string described =
-        precision == "mixed" ? "as converted: " + std::to_string(bf16_steps) + " steps bf16" : precision;
+    const std::string described = precision == "mixed"
+                                      ? "as converted: " + std::to_string(bf16_steps) + " steps bf16" +
+                                            (int8_steps ? ", " + std::to_string(int8_steps) + " int8" : "")
+                                      : precision;
     std::printf("model: %s  (%zu steps, %d thread%s, %s)\n", o.model.c_str(), steps.size(), o.session.threads,
                 o.session.threads == 1 ? "" : "s", described.c_str());
     if (!o.task.empty() || o.dabn) {

@@ -24,7 +24,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEERS = ("ours", "ort", "torch", "opencv")
 PEER_TITLES = {"ours": "ours", "ort": "ONNX Runtime", "torch": "PyTorch", "opencv": "OpenCV DNN"}
-PRECISIONS = ("fp32", "bf16", "auto")  # ours below fp32: M.<precision>.omni (omni-convert --precision)
+PRECISIONS = ("fp32", "bf16", "int8", "auto")  # ours below fp32: M.<precision>.omni (omni-convert --precision)
 
 
 def ours_at(precision):

@@ -23,7 +23,7 @@ options:
   --threads "1 2"   thread counts (default "1 2")
   --models "..."    from: resnet18 policy_240x320 policy_480x640 (default: all three)
   --peers "..."     from: ours ort torch opencv (default: all)
-  --precisions "."  ours at these precisions, from: fp32 bf16 auto (default fp32); below fp32 each
+  --precisions "."  ours at these precisions, from: fp32 bf16 int8 auto (default fp32); below fp32 each
                     model is converted with omni-convert --precision P, its inputs as calibration,
                     and a Precision table gives ours/ORT float32 and the error against PyTorch's
   --torch-runs N    cap on PyTorch's runs for the policy models (default 3; Debian's torch uses

@@ -28,16 +28,20 @@ Options:
                                  with dynamic dims (e.g. --input-shape images=1,3,224,224;
                                  "NAME=" is a scalar); repeat for several inputs
   --no-optimize                  write the converted graph without running the graph passes
-  --precision fp32|bf16|auto     the arithmetic of the layers (Gemm, MatMul, Conv), stored per
+  --precision fp32|bf16|int8|auto
+                                 the arithmetic of the layers (Gemm, MatMul, Conv), stored per
                                  layer in the model file (a session runs it unless told a
                                  precision): fp32 (default); bf16 for every layer but the
-                                 output heads; auto for the layers with bf16 kernels on this
+                                 output heads; int8 for the Gemm layers with int8 kernels on
+                                 this machine (AVX512-VNNI), their activations' scales from
+                                 the calibration inputs (--calibrate is required), the other
+                                 layers as bf16; auto for the layers with bf16 kernels on this
                                  machine that save most (multiply-adds) per accuracy lost, as
                                  many as keep every output within 1e-2 x max(1, max |float32
                                  output|) of float32 on the calibration inputs (a session per
                                  layer: minutes for a large model). Below fp32 the accuracy
                                  against float32 is printed.
-                                 (fp16 and int8 are not available yet.)
+                                 (fp16 is not available yet.)
   --calibrate NAME=FILE.npy      calibration values of graph input NAME: one input's shape, or
                                  N of them stacked [N, ...]; repeat for each input (the same N).
                                  Default: 4 inputs of standard normal values (seed 0)
@@ -103,9 +107,8 @@ void add_input_shape(Args& args, const std::string& value) {
 void set_precision(Args& args, const std::string& value) {
   const auto mode = omni::onnx_import::parse_precision_mode(value);
   if (!mode) {
-    throw UsageError{value == "fp16" || value == "int8"
-                         ? "--precision " + value + " is not available yet (fp32, bf16 or auto)"
-                         : "--precision takes fp32, bf16 or auto, got '" + value + "'"};
+    throw UsageError{value == "fp16" ? "--precision fp16 is not available yet (fp32, bf16, int8 or auto)"
+                                     : "--precision takes fp32, bf16, int8 or auto, got '" + value + "'"};
   }
   args.precision = *mode;
 }
@@ -175,7 +178,13 @@ std::optional<Args> parse_args(int argc, char** argv) {
   }
   if ((!args.calibrate.empty() || !args.calibrate_dir.empty()) &&
       args.precision == omni::onnx_import::PrecisionMode::kFp32) {
-    throw UsageError{"--calibrate is for a lower --precision (bf16 or auto)"};
+    throw UsageError{"--calibrate is for a lower --precision (bf16, int8 or auto)"};
+  }
+  if (args.calibrate.empty() && args.calibrate_dir.empty() &&
+      args.precision == omni::onnx_import::PrecisionMode::kInt8) {
+    throw UsageError{
+        "--precision int8 needs --calibrate (a folder or NAME=FILE.npy): the activations' int8 scales "
+        "come from real inputs"};
   }
   return args;
 }

@@ -68,9 +68,9 @@ class Reader {
           }
         }
         n.precision = static_cast<DType>(fn.precision());
-        check(n.precision == DType::kFloat32 || n.precision == DType::kBFloat16,
+        check(n.precision == DType::kFloat32 || n.precision == DType::kBFloat16 || n.precision == DType::kInt8,
               n.label() + ": precision " + std::to_string(static_cast<int>(fn.precision())) +
-                  " is not one a node may have (float32 or bfloat16)");
+                  " is not one a node may have (float32, bfloat16 or int8)");
         g.nodes.push_back(std::move(n));
       }
     }

@@ -1,5 +1,7 @@
 // Gemm (ONNX opset 13): Y = alpha * A' B' + beta * C, A' = transA ? A^T : A ([M, K]),
 // B' = transB ? B^T : B ([K, N]); the optional C broadcasts unidirectionally to [M, N].
+// input_scale (not ONNX's: omni-convert --precision int8 sets it) is A's calibrated int8
+// scale (omni/kernels/quantize.h), read by the int8 kernels; 0, the default, is none.
 #include "omni/graph/op_schema.h"
 
 namespace omni::graph {
@@ -43,7 +45,8 @@ OMNI_REGISTER_OP(gemm, {.op = "Gemm",
                         .attrs = {{"alpha", AttrType::kFloat, 1.0f},
                                   {"beta", AttrType::kFloat, 1.0f},
                                   {"transA", AttrType::kInt, int64_t{0}},
-                                  {"transB", AttrType::kInt, int64_t{0}}},
+                                  {"transB", AttrType::kInt, int64_t{0}},
+                                  {"input_scale", AttrType::kFloat, 0.0f}},
                         .infer = infer_gemm});
 
 }  // namespace omni::graph

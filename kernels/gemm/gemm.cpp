@@ -6,12 +6,15 @@
 //   C [M, 1], scalar    per-row shift beta * C[m] (in scratch)
 //   alpha != 1          per-row scale (a vector of alpha, made at load)
 // Supports float32 on an ISA with an SGEMM micro-kernel; otherwise the reference runs. At
-// Precision::kBf16 the bf16 micro-kernels multiply (operands rounded as they are packed).
-// Both forms are one template over the packed operands.
+// Precision::kBf16 the bf16 micro-kernels multiply (operands rounded as they are packed); at
+// Precision::kInt8 (kernels::int8_gemm) the int8 ones: B quantized per column at load, A
+// quantized with the node's input_scale as it is packed, alpha and the scales one per-column
+// factor of the int32 sums. The forms are one template over the packed operands.
 #include <algorithm>
 
 #include "constant_matrix.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/quantize.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 
@@ -33,6 +36,10 @@ struct GemmState : KernelState {
   BiasKind bias = BiasKind::kNone;
   int64_t c_row_stride = 0;  // for kRows: C[m * c_row_stride]
   size_t pack_floats = 0;    // scratch floats for what is packed per run
+  // int8: -128 x each column's sum of quantized B (taking back A's +128), and
+  // int8_output_scales (alpha included).
+  std::vector<int32_t> col_offset;
+  std::vector<float> col_scale;
 };
 
 using gemm::PackedOperands;
@@ -40,10 +47,24 @@ using gemm::PackedOperands;
 template <Isa kIsa, PackedOperands kOperands> bool supports_gemm(const PrepareContext& ctx) {
   if (ctx.isa() != kIsa || !gemm::gemm_microkernel(kIsa, kOperands, 1)) return false;
   if (!gemm::serves(kOperands, ctx.precision())) return false;
+  if (kOperands == PackedOperands::kU8S8Quads && !int8_gemm(ctx)) return false;
   for (size_t i = 0; i < ctx.num_inputs(); ++i) {
     if (ctx.has_input(i) && ctx.input(i).dtype != DType::kFloat32) return false;
   }
   return ctx.input(0).shape.size() == 2 && ctx.input(1).shape.size() == 2;
+}
+
+// int8: B quantized per column and packed, A's inv_scale, and the epilogue's per-column
+// offset and scale (alpha in the scale).
+void pack_int8_b(const PrepareContext& ctx, GemmState& s, float alpha) {
+  const float input_scale = ctx.node().attr_float("input_scale", 1.0f);
+  s.a.inv_scale = 1.0f / input_scale;
+  const Int8Columns q =
+      quantize_int8_columns(ctx.input(1).constant->as<float>(), s.b.row_stride, s.b.col_stride, s.plan.k(), s.plan.n());
+  s.col_scale = int8_output_scales(input_scale, q.scales, alpha);
+  for (int32_t sum : q.sums) s.col_offset.push_back(-128 * sum);
+  s.alpha_rows.clear();
+  s.plan.pack_b({.row_stride = s.plan.n(), .s8 = q.values.data()}, s.packed_b.data());
 }
 
 template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepare_gemm(const PrepareContext& ctx) {
@@ -65,7 +86,7 @@ template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepa
 
   s->a_constant = ctx.input(0).is_constant();
   s->b_constant = ctx.input(1).is_constant();
-  if (s->a_constant) {
+  if (s->a_constant) {  // never for int8 (int8_gemm: A is the activations)
     s->packed_a = gemm::AlignedFloats(s->plan.packed_a_floats());
     s->plan.pack_a(gemm::constant_matrix(*ctx.input(0).constant, kOperands, s->a.row_stride, s->a.col_stride),
                    s->packed_a.data());
@@ -73,8 +94,12 @@ template <Isa kIsa, PackedOperands kOperands> std::unique_ptr<KernelState> prepa
   }
   if (s->b_constant) {
     s->packed_b = gemm::AlignedFloats(s->plan.packed_b_floats());
-    s->plan.pack_b(gemm::constant_matrix(*ctx.input(1).constant, kOperands, s->b.row_stride, s->b.col_stride),
-                   s->packed_b.data());
+    if constexpr (kOperands == PackedOperands::kU8S8Quads) {
+      pack_int8_b(ctx, *s, alpha);
+    } else {
+      s->plan.pack_b(gemm::constant_matrix(*ctx.input(1).constant, kOperands, s->b.row_stride, s->b.col_stride),
+                     s->packed_b.data());
+    }
     s->set_packed(1);
   }
   s->pack_floats = (s->a_constant ? 0 : s->plan.packed_a_floats()) + (s->b_constant ? 0 : s->plan.packed_b_floats());
@@ -106,6 +131,10 @@ void run_gemm(const RunContext& ctx) {
 
   gemm::SgemmEpilogue ep;
   ep.row_scale = s.alpha_rows.empty() ? nullptr : s.alpha_rows.data();
+  if (!s.col_scale.empty()) {
+    ep.col_offset = s.col_offset.data();
+    ep.col_scale = s.col_scale.data();
+  }
   const float* c = s.bias == BiasKind::kNone ? nullptr : ctx.inputs[2].as<const float>();
   switch (s.bias) {
     case BiasKind::kNone: break;
@@ -133,8 +162,8 @@ void run_gemm(const RunContext& ctx) {
               ctx.outputs[0].as<float>(), n, ep, scratch, ctx.threads);
 }
 
-// bf16 above float32: its kernels support a node only at Precision::kBf16.
-constexpr int kPackedPriority = 10, kBf16Priority = 11;
+// bf16 and int8 above float32: their kernels support a node only at their precision.
+constexpr int kPackedPriority = 10, kBf16Priority = 11, kInt8Priority = 11;
 
 #define OMNI_GEMM_KERNEL(dtype, operands, rank, suffix, isa)                            \
   OMNI_REGISTER_KERNEL(gemm_##dtype##_packed_##suffix, {.op = "Gemm",                        \
@@ -149,6 +178,7 @@ OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx2, Isa::kAvx2);
 OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, avx512, Isa::kAvx512);
 OMNI_GEMM_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx2, Isa::kAvx2);
 OMNI_GEMM_KERNEL(bf16, PackedOperands::kBf16Pairs, kBf16Priority, avx512, Isa::kAvx512);
+OMNI_GEMM_KERNEL(qs8, PackedOperands::kU8S8Quads, kInt8Priority, avx512, Isa::kAvx512);
 #endif
 #if defined(__aarch64__)
 OMNI_GEMM_KERNEL(f32, PackedOperands::kF32, kPackedPriority, neon, Isa::kNeon);

@@ -7,6 +7,7 @@
 
 #include "omni/kernels/half.h"
 #include "omni/kernels/parallel_for.h"
+#include "omni/kernels/quantize.h"
 #include "sgemm_microkernels.h"
 
 namespace omni::kernels::gemm {
@@ -21,6 +22,7 @@ constexpr const SgemmMicroKernelInfo* kMicroKernels[] = {
     &bf16_gemm_12x32_avx512bf16,
     &bf16_gemm_12x32_avx512,
     &bf16_gemm_4x16_avx2,
+    &qs8_gemm_12x32_avx512vnni,
 #endif
 #if defined(__aarch64__)
     &sgemm_8x8_neon,
@@ -50,7 +52,8 @@ const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa) {
 }
 
 bool runs_here(const SgemmMicroKernelInfo& kernel) {
-  return isa_available(kernel.isa) && (!kernel.needs_avx512_bf16 || cpu_features().avx512_bf16);
+  return isa_available(kernel.isa) && (!kernel.needs_avx512_bf16 || cpu_features().avx512_bf16) &&
+         (!kernel.needs_avx512_vnni || cpu_features().avx512_vnni);
 }
 
 const SgemmMicroKernelInfo* gemm_microkernel(Isa isa, PackedOperands operands, int64_t m) {
@@ -116,16 +119,16 @@ uint32_t bf16_pair_word(float even, float odd) {
          static_cast<uint32_t>(BFloat16::from_float(odd).bits) << 16;
 }
 
-// The most k steps of one K block (the bf16 kernels' kc).
-constexpr int64_t kMaxRowPairSteps = 512;
+// The most k steps of one K block (the bf16 and int8 kernels' kc).
+constexpr int64_t kMaxRowSteps = 512;
 
 void pack_bf16_pairs(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
                      int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width, float* out) {
   auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };
-  if (k_stride == 1 && line_stride != 1 && steps <= kMaxRowPairSteps) {
+  if (k_stride == 1 && line_stride != 1 && steps <= kMaxRowSteps) {
     // A line's k are contiguous (a row-major A): each line's words in the kernel's vectors,
     // then spread over the steps.
-    float words[kMaxRowPairSteps];
+    float words[kMaxRowSteps];
     const int64_t k0 = 2 * first_step;
     const size_t floats = static_cast<size_t>(std::min(2 * steps, k - k0));
     for (int64_t l = 0; l < count; ++l) {
@@ -167,6 +170,60 @@ void pack_stored_bf16_pairs(const uint16_t* base, int64_t line_stride, int64_t k
   }
 }
 
+// The int8 kernels' packing of k steps [first_step, first_step + steps) of `count` lines as
+// quad words, `width` words per step (see sgemm.h): element kk of line l is
+// base[l * line_stride + kk * k_stride]; k >= K and lines from `count` to `width` are 0
+// (a byte 128 in A: the quantized 0).
+// A (activations): float32 quantized with inv_scale, unsigned bytes q + 128; a line's k
+// contiguous: each line's words in the kernel's vectors, then spread over the steps.
+void pack_u8_quads(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
+                   float inv_scale, int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width,
+                   float* out) {
+  constexpr uint32_t kZeros = 0x80808080u;
+  auto put = [](float* to, uint32_t word) { std::memcpy(to, &word, sizeof(word)); };
+  if (k_stride == 1 && steps <= kMaxRowSteps) {
+    float words[kMaxRowSteps];
+    const int64_t k0 = 4 * first_step;
+    const size_t floats = static_cast<size_t>(std::min(4 * steps, k - k0));
+    for (int64_t l = 0; l < count; ++l) {
+      kernel.pack_row_quads(base + l * line_stride + k0, floats, static_cast<size_t>(steps), inv_scale, words);
+      for (int64_t step = 0; step < steps; ++step) std::memcpy(out + step * width + l, words + step, sizeof(float));
+    }
+    for (int64_t step = 0; step < steps; ++step) {
+      for (int64_t l = count; l < width; ++l) put(out + step * width + l, kZeros);
+    }
+    return;
+  }
+  for (int64_t step = 0; step < steps; ++step, out += width) {
+    const int64_t k0 = 4 * (first_step + step);
+    for (int64_t l = 0; l < width; ++l) {
+      uint32_t word = kZeros;
+      for (int64_t j = 0; l < count && j < 4 && k0 + j < k; ++j) {
+        const uint32_t byte =
+            static_cast<uint32_t>(quantize_int8(base[l * line_stride + (k0 + j) * k_stride], inv_scale) + 128);
+        word = (word & ~(0xffu << (8 * j))) | byte << (8 * j);
+      }
+      put(out + l, word);
+    }
+  }
+}
+
+// B (weights): quantized already (MatrixView::s8), signed bytes as they are. At load only
+// (constants), so plain scalar code.
+void pack_s8_quads(const int8_t* base, int64_t line_stride, int64_t k_stride, int64_t k, int64_t first_step,
+                   int64_t steps, int64_t count, int64_t width, float* out) {
+  for (int64_t step = 0; step < steps; ++step, out += width) {
+    const int64_t k0 = 4 * (first_step + step);
+    for (int64_t l = 0; l < width; ++l) {
+      uint32_t word = 0;
+      for (int64_t j = 0; l < count && j < 4 && k0 + j < k; ++j) {
+        word |= static_cast<uint32_t>(static_cast<uint8_t>(base[l * line_stride + (k0 + j) * k_stride])) << (8 * j);
+      }
+      std::memcpy(out + l, &word, sizeof word);
+    }
+  }
+}
+
 // A whole panel of a row-major A (MR rows, kc columns from src, rows row_stride apart): k by
 // k, the MR values of one k written together, so the stores stream instead of striding.
 template <int MR>
@@ -185,6 +242,11 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
   for (int64_t kb = 0; kb < k_blocks(); ++kb) {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_a + a_block_offset(p, kb);
+    if (kernel_->operands == PackedOperands::kU8S8Quads) {
+      pack_u8_quads(*kernel_, a.data + row0 * a.row_stride, a.row_stride, a.col_stride, a.inv_scale, k_, k0, kc, rows,
+                    mr, out);
+      continue;
+    }
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
       if (a.bf16) {
         pack_stored_bf16_pairs(a.bf16 + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
@@ -230,6 +292,10 @@ void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
   for (int64_t kb = 0; kb < k_blocks(); ++kb) {
     const int64_t k0 = kb * kernel_->kc, kc = block_k(kb);
     float* out = packed_b + b_block_offset(q, kb);
+    if (kernel_->operands == PackedOperands::kU8S8Quads) {
+      pack_s8_quads(b.s8 + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      continue;
+    }
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
       if (b.bf16) {
         pack_stored_bf16_pairs(b.bf16 + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
@@ -307,6 +373,8 @@ void SgemmPlan::compute_tile(int64_t t, const float* packed_a, const float* pack
           args.row_scale = ep.row_scale ? ep.row_scale + i : nullptr;
           args.row_shift = ep.row_shift ? ep.row_shift + i : nullptr;
           args.col_shift = ep.col_shift ? ep.col_shift + j : nullptr;
+          args.col_offset = ep.col_offset ? ep.col_offset + j : nullptr;
+          args.col_scale = ep.col_scale ? ep.col_scale + j : nullptr;
           args.residual = ep.residual ? ep.residual + i * ep.ld_residual + j : nullptr;
         }
         uk.run(kc, a_block, b_block, c_tile, static_cast<size_t>(ldc), static_cast<size_t>(rows),

@@ -1,6 +1,7 @@
 // Packed, cache-blocked GEMM with float32 results: C[M, N] = epilogue(A[M, K] * B[K, N]), the
-// operands multiplied as float32 or, by the bf16 micro-kernels, rounded to bfloat16 when packed
-// (products exact, sums in float32).
+// operands multiplied as float32; by the bf16 micro-kernels, rounded to bfloat16 when packed
+// (products exact, sums in float32); or by the int8 ones, quantized (omni/kernels/quantize.h:
+// A's activations with one scale, B's weights per column; sums exact in int32).
 //
 // The portable half of the GEMM (this file and sgemm.cpp): packing, blocking, edge tiles and
 // the task split. The other half is one micro-kernel per ISA (kernels/x86/, kernels/arm/),
@@ -16,7 +17,10 @@
 // which a macro tile walks through, are contiguous too (streams the hardware prefetches).
 // A word is 32 bits: one float32 per k, or for bf16 kernels the bfloat16 pair (k, k + 1) of a
 // k step (k even in the low half, a K of odd length padded with a zero), the operand pairs
-// vdpbf16ps multiplies. Offsets, kc and the packed sizes count words and k steps.
+// vdpbf16ps multiplies; for int8 kernels the four k of a step (k = 4s in the low byte, a K
+// that is not a multiple of 4 padded), in A as unsigned bytes q + 128 of the activations, in B
+// as signed bytes q of the weights, what vpdpbusd multiplies (the +128 is taken back in the
+// epilogue: col_offset). Offsets, kc and the packed sizes count words and k steps.
 //
 // Work split: C is cut into macro tiles (multiples of MR x NR) chosen from the micro-kernel
 // and the GEMM's shape (smaller for small GEMMs, so there are tasks to share), never from the
@@ -41,11 +45,15 @@ namespace omni::kernels::gemm {
 // the tile; every null pointer skips its step):
 //   v = acc * row_scale[r] + row_shift[r] + col_shift[c] + residual_scale * residual[r][c]
 //   v = max(v, 0) with relu
+// where for int8 kernels acc = float(sums[r][c] + col_offset[c]) * col_scale[c] first (the
+// sums are int32 bits in C between K blocks).
 struct SgemmTileArgs {
   const float* row_scale = nullptr;  // [MR]
   const float* row_shift = nullptr;  // [MR]
   const float* col_shift = nullptr;  // [NR]
   const float* residual = nullptr;   // [MR][ld_residual]
+  const int32_t* col_offset = nullptr;  // [NR], int8 kernels
+  const float* col_scale = nullptr;     // [NR], int8 kernels
   size_t ld_residual = 0;
   float residual_scale = 1.0f;
   bool accumulate = false;  // C holds the sums of earlier K blocks: continue them
@@ -66,13 +74,19 @@ using SgemmMicroKernel = void (*)(size_t kc, const float* a, const float* b, flo
                                   size_t cols, const SgemmTileArgs& args);
 
 // What a packed word holds (see above).
-enum class PackedOperands { kF32, kBf16Pairs };
+enum class PackedOperands { kF32, kBf16Pairs, kU8S8Quads };
 
 // Whether kernels packing these operands serve a node at this precision: float32 ones at
 // every precision (the fallback), the others only at their own.
 constexpr bool serves(PackedOperands operands, Precision precision) {
-  return operands == PackedOperands::kF32 ||
-         operands == (precision == Precision::kBf16 ? PackedOperands::kBf16Pairs : PackedOperands::kF32);
+  switch (operands) {
+    case PackedOperands::kBf16Pairs:
+      return precision == Precision::kBf16;
+    case PackedOperands::kU8S8Quads:
+      return precision == Precision::kInt8;
+    default:
+      return true;
+  }
 }
 
 struct SgemmMicroKernelInfo {
@@ -80,6 +94,7 @@ struct SgemmMicroKernelInfo {
   Isa isa = Isa::kReference;
   PackedOperands operands = PackedOperands::kF32;
   bool needs_avx512_bf16 = false;  // beyond `isa`: vdpbf16ps (CpuFeatures::avx512_bf16)
+  bool needs_avx512_vnni = false;  // beyond `isa`: vpdpbusd (CpuFeatures::avx512_vnni)
   int mr = 0, nr = 0;  // register tile
   int kc = 0;          // K block: a kc x NR panel of B stays in L1
   int mc = 0, nc = 0;  // largest macro tile (one task): multiples of mr and nr
@@ -91,10 +106,15 @@ struct SgemmMicroKernelInfo {
   // And one float32 row along k: n words, the pairs (in[2i], in[2i + 1]), in[j] = 0 for
   // j >= floats (floats >= 2n - 1), at out.
   void (*pack_row_pairs)(const float* in, size_t floats, size_t n, float* out) = nullptr;
+  // int8 kernels: one float32 row along k as n words of unsigned quads, the bytes
+  // quantize_int8(in[4i + j], inv_scale) + 128 (in[j] = 0 for j >= floats, floats > 4n - 4), at out.
+  void (*pack_row_quads)(const float* in, size_t floats, size_t n, float inv_scale, float* out) = nullptr;
   // Time per (padded) row of C relative to the ISA's fastest kernel, measured: picks between
   // the kernels of one ISA by how much of their tile M fills.
   float row_cost = 1.0f;
-  int k_per_word() const { return operands == PackedOperands::kBf16Pairs ? 2 : 1; }
+  int k_per_word() const {
+    return operands == PackedOperands::kBf16Pairs ? 2 : operands == PackedOperands::kU8S8Quads ? 4 : 1;
+  }
 };
 
 // Whether this CPU runs the micro-kernel (its ISA and any feature beyond it).
@@ -112,14 +132,18 @@ inline const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
 
 // Element (r, c) of a source matrix is data[r * row_stride + c * col_stride] (transposes are
 // strides). Or, for the packers of bf16 kernels only, the bits of a bfloat16 at the same index
-// of `bf16` (a constant stored so, graph::TensorData::stored_as_bf16), packed as it is.
+// of `bf16` (a constant stored so, graph::TensorData::stored_as_bf16), packed as it is; for an
+// int8 kernel's B, the quantized weight at the same index of `s8`. An int8 kernel's A is float
+// data, quantized with `inv_scale` as it is packed.
 struct MatrixView {
   const float* data = nullptr;
   int64_t row_stride = 0;
   int64_t col_stride = 1;
   const uint16_t* bf16 = nullptr;  // set: the elements (data is unused)
+  const int8_t* s8 = nullptr;      // set: the elements (data is unused)
+  float inv_scale = 1.0f;
   float at(int64_t r, int64_t c) const { return data[r * row_stride + c * col_stride]; }
-  MatrixView transposed() const { return {data, col_stride, row_stride, bf16}; }
+  MatrixView transposed() const { return {data, col_stride, row_stride, bf16, s8, inv_scale}; }
 };
 
 inline int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
@@ -130,6 +154,8 @@ struct SgemmEpilogue {
   const float* row_shift = nullptr;  // [M]
   const float* col_shift = nullptr;  // [N]
   const float* residual = nullptr;   // [M][ld_residual]
+  const int32_t* col_offset = nullptr;  // [N], int8 kernels
+  const float* col_scale = nullptr;     // [N], int8 kernels
   int64_t ld_residual = 0;
   float residual_scale = 1.0f;
   bool relu = false;
@@ -147,7 +173,7 @@ class SgemmPlan {
   int64_t k() const { return k_; }
   int64_t a_panels() const { return ceil_div(m_, kernel_->mr); }
   int64_t b_panels() const { return ceil_div(n_, kernel_->nr); }
-  // K steps (K, or K / 2 rounded up for bf16 pairs), K blocks of kc steps (at least one, so
+  // K steps (K, or K / 2 rounded up for bf16 pairs, K / 4 for int8 quads), K blocks of kc steps (at least one, so
   // K == 0 still runs the epilogue) and their lengths in steps.
   int64_t k_steps() const { return ceil_div(k_, kernel_->k_per_word()); }
   int64_t k_blocks() const { return k_ == 0 ? 1 : ceil_div(k_steps(), kernel_->kc); }

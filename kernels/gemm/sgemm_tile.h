@@ -5,7 +5,10 @@
 // The tile is MR rows x NV vectors; every loop is unrolled at compile time so the
 // accumulators live in registers. What one k step multiplies is the operand policy O: V itself
 // for float32 (O::load, O::broadcast, O::fma on floats), or one of simd/vec.h's bf16 pair
-// policies (a word holds the pair of a k step; O::fma adds both products to the float sums).
+// policies (a word holds the pair of a k step; O::fma adds both products to the float sums),
+// or an int8 quad policy (O::kIntegerSums: O::fma adds the four products of a step to int32
+// sums kept in the float vectors' bits, and O::dequantize makes them floats before the
+// epilogue).
 // Include only from kernels/x86/ and kernels/arm/.
 #pragma once
 
@@ -135,6 +138,7 @@ __attribute__((always_inline)) inline void sgemm_tile(size_t kc, const float* a,
     accumulate_tile<V, MR, NV, O>(kc, a, b, tile, NR, tile, NR, args);
   }
   if (args.finish) {
+    if constexpr (requires { O::kIntegerSums; }) O::dequantize(tile, NR, rows, cols, args.col_offset, args.col_scale);
     finish_tile<V, MR, NV>(tile, c, ldc, rows, cols, args);
   } else {
     copy_tile<V, MR, NV, true>(tile, c, ldc, rows, cols);

@@ -69,7 +69,7 @@ class PySession {
     omni::SessionOptions options;
     if (precision) {
       const std::optional<omni::kernels::Precision> parsed = omni::kernels::parse_precision(*precision);
-      if (!parsed) throw py::value_error("precision must be 'fp32' or 'bf16', got '" + *precision + "'");
+      if (!parsed) throw py::value_error("precision must be 'fp32', 'bf16' or 'int8', got '" + *precision + "'");
       options.precision = *parsed;
     }
     options.threads = threads;
@@ -213,10 +213,12 @@ PYBIND11_MODULE(_omni, m) {
 
 Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, isa=None)
   precision: None (the default: each layer's from the model file, float32 unless
-    omni-convert --precision lowered it), "fp32", or "bf16": Gemm, MatMul and the GEMM
-    convolutions (im2col, 1x1) but the output heads multiply operands rounded to bfloat16 and
-    sum in float32; every other op (Winograd convolutions and convolutions of fewer than 64
-    filters included) stays float32.
+    omni-convert --precision lowered it), "fp32", "bf16" or "int8": with "bf16", Gemm, MatMul
+    and the GEMM convolutions (im2col, 1x1) but the output heads multiply operands rounded to
+    bfloat16 and sum in float32; with "int8", the Gemm layers that carry a calibrated
+    input_scale (omni-convert --precision int8) multiply int8-quantized operands and sum in
+    int32, the others float32; every other op (Winograd convolutions and convolutions of fewer
+    than 64 filters included) stays float32.
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.
   isa: the best instruction set the kernels may use ("avx512", "avx2", "neon",

@@ -9,7 +9,9 @@ std::vector<kernels::Precision> node_precisions(const graph::Graph& graph, std::
   std::vector<kernels::Precision> out;
   if (!precision) {
     for (const graph::Node& node : graph.nodes) {
-      out.push_back(node.precision == DType::kBFloat16 ? kernels::Precision::kBf16 : kernels::Precision::kFloat32);
+      out.push_back(node.precision == DType::kBFloat16 ? kernels::Precision::kBf16
+                    : node.precision == DType::kInt8   ? kernels::Precision::kInt8
+                                                       : kernels::Precision::kFloat32);
     }
     return out;
   }

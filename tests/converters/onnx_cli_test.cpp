@@ -1,7 +1,6 @@
 // The omni-convert tool, run as a process: success writes a loadable model file; any error
 // exits non-zero with the reason on stderr and leaves no output file.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +10,8 @@
 #include <sstream>
 
 #include "omni/graph/model_file.h"
+#include "omni/kernels/cpu_features.h"
+#include "omni/kernels/quantize.h"
 #include "omni/npy.h"
 #include "onnx_builder.h"
 
@@ -285,14 +286,46 @@ TEST_F(OnnxCli, PrecisionAutoTakesWhatStaysWithinTheBound) {
   EXPECT_EQ(precision_of(graph::read_model_file(out.string()), "head"), "float32");
 }
 
+TEST_F(OnnxCli, PrecisionInt8QuantizesTheGemmLayersWithScalesFromTheCalibrationInputs) {
+  // Two samples; the largest |x| is 2.5, so the body's input_scale is 2.5 / 127. The head stays
+  // float32. y = 2 (x0 + x1): 6 and 2.5, the int8 body's sums within the bound of them.
+  const fs::path in = write_model("two.onnx", two_layers()), out = dir_ / "int8.omni";
+  const std::string x = (dir_ / "x.npy").string();
+  const std::vector<float> values = {0.5f, 2.5f, 1.0f, 0.25f};
+  write_npy(x, DType::kFloat32, {2, 1, 2}, values.data());
+  const Result r = convert(in.string() + " -o " + out.string() + " --precision int8 --calibrate x=" + x);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("on 2 calibration inputs (--calibrate)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(": within)"), std::string::npos) << r.out;
+  const graph::Graph g = graph::read_model_file(out.string());
+  EXPECT_EQ(precision_of(g, "head"), "float32");
+  if (!kernels::cpu_features().avx512_vnni) {
+    EXPECT_NE(r.out.find("precision: int8: 0 of 2 layers in int8 (Gemm), 1 in bf16"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("1 Gemm layers in bf16, having no int8 kernel here"), std::string::npos) << r.out;
+    return;
+  }
+  EXPECT_NE(r.out.find("precision: int8: 1 of 2 layers in int8 (Gemm), 0 in bf16 (float32: 1 output head)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(precision_of(g, "body"), "int8");
+  for (const graph::Node& n : g.nodes) {
+    if (n.name == "body") {
+      EXPECT_EQ(n.attr_float("input_scale", 0.0f), kernels::int8_scale(2.5f));
+    }
+  }
+}
+
 TEST_F(OnnxCli, PrecisionErrorsNameWhatIsWrong) {
   const std::string in = write_model("two.onnx", two_layers()).string(), out = (dir_ / "p.omni").string();
   Result r = convert(in + " -o " + out + " --precision int8");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--precision int8 is not available yet"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--precision int8 needs --calibrate"), std::string::npos) << r.err;
+  r = convert(in + " -o " + out + " --precision fp16");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--precision fp16 is not available yet"), std::string::npos) << r.err;
   r = convert(in + " -o " + out + " --precision double");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--precision takes fp32, bf16 or auto, got 'double'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--precision takes fp32, bf16, int8 or auto, got 'double'"), std::string::npos) << r.err;
   r = convert(in + " -o " + out + " --calibrate x=a.npy");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--calibrate is for a lower --precision"), std::string::npos) << r.err;
@@ -339,7 +372,7 @@ TEST_F(OnnxCli, UsageErrorsExitTwo) {
 TEST_F(OnnxCli, HelpDocumentsEveryFlag) {
   const Result r = convert("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* flag : {"-o, --output", "--input-shape", "--no-optimize", "--precision fp32|bf16|auto",
+  for (const char* flag : {"-o, --output", "--input-shape", "--no-optimize", "--precision fp32|bf16|int8|auto",
                            "--calibrate NAME=FILE.npy", "--calibrate DIR", "--report", "--help", "Exit status"}) {
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   }

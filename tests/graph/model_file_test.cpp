@@ -248,8 +248,8 @@ struct Craft {
 
 TEST(ModelLoader, RejectsANodePrecisionNoKernelHas) {
   Graph g = sample_graph();
-  g.nodes[1].precision = DType::kInt8;
-  EXPECT_NE(error_of(serialize_model(g)).find("Relu 'relu': precision 4 is not one a node may have"), std::string::npos)
+  g.nodes[1].precision = DType::kUInt8;
+  EXPECT_NE(error_of(serialize_model(g)).find("Relu 'relu': precision 5 is not one a node may have"), std::string::npos)
       << error_of(serialize_model(g));
 }
 

@@ -24,7 +24,8 @@ graph::ValueId node(graph::Graph& g, const std::string& op, std::vector<graph::V
 
 // x [1, 3, 40, 40] -> 3x3/2 conv+relu (im2col) -> 3x3/1 conv (Winograd: 32 channels) -> 1x1
 // conv with residual (1x1) -> MaxPool, AveragePool, per-channel Add, Mul, Sigmoid -> reshape to
-// [8, 400] -> MatMul by a constant [400, 24] -> Gemm (transB) with bias -> LayerNorm, Softmax ->
+// [8, 400] -> MatMul by a constant [400, 24] -> Gemm (transB, an int8 input_scale) with bias ->
+// LayerNorm, Softmax ->
 // self-attention over the 8 rows (2 heads) -> MatMul by itself^T -> GlobalAveragePool.
 graph::Graph network() {
   graph::Graph g;
@@ -43,7 +44,8 @@ graph::Graph network() {
   const std::vector<int64_t> shape = {8, 400};
   const graph::ValueId flat = node(g, "Reshape", {gated, g.add_constant("shape", {2}, std::span<const int64_t>(shape))});
   const graph::ValueId m1 = node(g, "MatMul", {flat, weights(g, "w4", {400, 24}, 7)});
-  const graph::ValueId m2 = node(g, "Gemm", {m1, weights(g, "w5", {16, 24}, 8), weights(g, "b5", {16}, 9)}, {{"transB", int64_t{1}}});
+  const graph::ValueId m2 = node(g, "Gemm", {m1, weights(g, "w5", {16, 24}, 8), weights(g, "b5", {16}, 9)},
+                                 {{"transB", int64_t{1}}, {"input_scale", 0.05f}});
   const graph::ValueId normed = node(g, "LayerNormalization", {m2, weights(g, "scale", {16}, 10)});
   const graph::ValueId soft = node(g, "Softmax", {normed});
   const std::vector<int64_t> seq_shape = {8, 1, 16};
@@ -60,18 +62,21 @@ graph::Graph network() {
 
 long allocations_during_second_run(int threads, kernels::Precision precision = kernels::Precision::kFloat32) {
   Session s = Session::from_graph(network(), fastest(threads, precision));
-  bool winograd = false, bf16 = false;
+  bool winograd = false, bf16 = false, int8 = false;
   for (const StepInfo& step : s.steps()) {
     if (step.node.find("Reshape") == std::string::npos && step.node.find("Transpose") == std::string::npos) {
       EXPECT_NE(step.kernel, "ref") << step.node;
     }
     winograd |= step.kernel.find("winograd") != std::string::npos;
     bf16 |= step.kernel.find("bf16") != std::string::npos;
+    int8 |= step.kernel.find("qs8") != std::string::npos;
   }
   EXPECT_TRUE(winograd);
 #if defined(__x86_64__)
   EXPECT_EQ(bf16, precision == kernels::Precision::kBf16);
 #endif
+  EXPECT_EQ(int8, precision == kernels::Precision::kInt8 && kernels::active_isa() == Isa::kAvx512 &&
+                      kernels::cpu_features().avx512_vnni);
   s.run();
   return count_allocations([&] { s.run(); });
 }
@@ -84,6 +89,8 @@ TEST(OptimizedKernelsAllocation, RunAllocatesNothingAfterTheFirstRun) {
     EXPECT_EQ(allocations_during_second_run(2), 0);
     EXPECT_EQ(allocations_during_second_run(1, kernels::Precision::kBf16), 0);
     EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kBf16), 0);
+    EXPECT_EQ(allocations_during_second_run(1, kernels::Precision::kInt8), 0);
+    EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kInt8), 0);
   }
 }
 

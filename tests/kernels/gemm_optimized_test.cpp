@@ -1,9 +1,16 @@
 // The packed Gemm kernel against the reference Gemm on every ISA of this CPU: odd sizes and
 // tails of M, N, K, both transposes, alpha / beta, every shape of C, constant or runtime
 // operands; and its bf16 form (Precision::kBf16) on the same cases. Tolerance and determinism
-// checks: optimized_test_util.h.
+// checks: optimized_test_util.h. Its int8 form (Precision::kInt8) computes exact integer sums,
+// so it equals the int8 reference Gemm bitwise; and that reference is within the rounding of
+// its quantized operands of the float32 Gemm.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "omni/kernels/cpu_features.h"
+#include "omni/kernels/quantize.h"
 #include "optimized_test_util.h"
 
 namespace omni::testing {
@@ -18,11 +25,14 @@ struct GemmCase {
   bool constant_a = false, constant_b = true;
 };
 
-void expect_case(const GemmCase& p, uint32_t seed, kernels::Precision precision = kernels::Precision::kFloat32) {
-  SCOPED_TRACE(std::string(kernels::precision_name(precision)) + " M" + std::to_string(p.m) + " N" +
-               std::to_string(p.n) + " K" + std::to_string(p.k) +
-               (p.trans_a ? " A^T" : "") + (p.trans_b ? " B^T" : "") + " alpha " + std::to_string(p.alpha) +
-               " beta " + std::to_string(p.beta) + (p.no_c ? " no C" : " C " + graph::to_string(p.c)));
+std::string describe(const GemmCase& p, kernels::Precision precision) {
+  return std::string(kernels::precision_name(precision)) + " M" + std::to_string(p.m) + " N" + std::to_string(p.n) +
+         " K" + std::to_string(p.k) + (p.trans_a ? " A^T" : "") + (p.trans_b ? " B^T" : "") + " alpha " +
+         std::to_string(p.alpha) + " beta " + std::to_string(p.beta) +
+         (p.no_c ? " no C" : " C " + graph::to_string(p.c));
+}
+
+NodeCase gemm_node(const GemmCase& p, uint32_t seed) {
   NodeCase c{.op = "Gemm"};
   const Shape a = p.trans_a ? Shape{p.k, p.m} : Shape{p.m, p.k};
   const Shape b = p.trans_b ? Shape{p.n, p.k} : Shape{p.k, p.n};
@@ -33,6 +43,12 @@ void expect_case(const GemmCase& p, uint32_t seed, kernels::Precision precision 
   if (!p.no_c) c.input(Tensor::f32(p.c, random_floats(static_cast<size_t>(graph::numel(p.c)), seed + 2)));
   c.attr("transA", int64_t{p.trans_a}).attr("transB", int64_t{p.trans_b});
   c.attr("alpha", p.alpha).attr("beta", p.beta);
+  return c;
+}
+
+void expect_case(const GemmCase& p, uint32_t seed, kernels::Precision precision = kernels::Precision::kFloat32) {
+  SCOPED_TRACE(describe(p, precision));
+  const NodeCase c = gemm_node(p, seed);
   expect_matches_reference(c, p.k, precision == kernels::Precision::kBf16 ? "gemm_bf16_packed" : "gemm_f32_packed",
                            precision);
 }
@@ -89,6 +105,99 @@ TEST(GemmOptimized, Bf16) {
   expect_case({.m = 13, .n = 17, .k = 33, .trans_a = true, .alpha = 0.5f, .beta = -2.0f, .c = {13, 17}, .no_c = false,
                .constant_a = true, .constant_b = false},
               seed++ * 3, kernels::Precision::kBf16);
+}
+
+SessionOptions int8_reference() {
+  SessionOptions o = OpTest::reference_options();
+  o.precision = kernels::Precision::kInt8;
+  o.float32_heads = false;  // the node under test is its graph's output head
+  return o;
+}
+
+// The case with A's input_scale from its largest |value| times `headroom` (< 1: the largest
+// values clamp).
+NodeCase int8_gemm_node(const GemmCase& p, uint32_t seed, float headroom = 1.0f) {
+  NodeCase c = gemm_node(p, seed);
+  const std::vector<float> a = c.inputs[0].tensor->values<float>();
+  float max_abs = 0.0f;
+  for (float v : a) max_abs = std::max(max_abs, std::fabs(v));
+  return c.attr("input_scale", kernels::int8_scale(max_abs * headroom));
+}
+
+void expect_int8_case(const GemmCase& p, uint32_t seed, float headroom = 1.0f) {
+  SCOPED_TRACE(describe(p, kernels::Precision::kInt8) + " headroom " + std::to_string(headroom));
+  const NodeCase c = int8_gemm_node(p, seed, headroom);
+  const Tensor expected = c.make().run(1, int8_reference())[0];
+  for (Isa isa : optimized_isas()) {
+    ScopedIsaCap cap(isa);
+    SCOPED_TRACE(std::string("isa ") + std::string(kernels::isa_name(isa)));
+    const bool vnni = isa == Isa::kAvx512 && kernels::cpu_features().avx512_vnni;
+    const std::string kernel = chosen_kernel(c, kernels::Precision::kInt8);
+    EXPECT_EQ(kernel.find("qs8") != std::string::npos, vnni) << "chose " << kernel;
+    if (!vnni) continue;  // the float32 kernel: its own tests
+    for (int threads = 1; threads <= kMaxTestThreads; ++threads) {
+      EXPECT_EQ(c.make().run(1, fastest(threads, kernels::Precision::kInt8))[0].bytes, expected.bytes)
+          << threads << " threads: not the int8 reference's bits";
+    }
+  }
+}
+
+TEST(GemmOptimized, Int8EqualsTheInt8ReferenceBitwise) {
+  uint32_t seed = 500;
+  for (int64_t m : {1, 13, 33})
+    for (int64_t k : {1, 3, 4, 13, 300, 2100})  // K % 4 != 0: the last quad is padding; 2100: two K blocks
+      for (int64_t n : {1, 17, 70}) {
+        expect_int8_case({.m = m, .n = n, .k = k, .trans_b = true, .c = {n}, .no_c = false}, seed++ * 3);
+      }
+  const int64_t m = 13, n = 17;
+  for (bool ta : {false, true})
+    for (bool tb : {false, true})
+      for (const Shape& cs : std::vector<Shape>{{}, {n}, {m, 1}, {m, n}}) {
+        expect_int8_case({.m = m,
+                          .n = n,
+                          .k = 33,
+                          .trans_a = ta,
+                          .trans_b = tb,
+                          .alpha = 0.5f,
+                          .beta = -2.0f,
+                          .c = cs,
+                          .no_c = false},
+                         seed++ * 3);
+      }
+  expect_int8_case({.m = 20, .n = 40, .k = 24}, seed++ * 3, 0.5f);  // half of A's range clamps
+  // Several macro tiles each way and K blocks (the driver's edges, as sgemm_optimized_test has
+  // them for the float kernels).
+  expect_int8_case({.m = 250, .n = 300, .k = 2100, .trans_b = true, .c = {300}, .no_c = false}, seed++ * 3);
+}
+
+TEST(GemmOptimized, Int8ReferenceIsWithinItsQuantizationOfFloat32) {
+  // Quantizing moves each element of A by at most s_x / 2 and of column n of B by at most
+  // s_w[n] / 2, so each product a * w by at most |a| s_w / 2 + |w| s_x / 2 + s_x s_w / 4; the
+  // float32 sum adds its own rounding (the Gemm tolerance of optimized_test_util.h).
+  const GemmCase p{.m = 9, .n = 11, .k = 50, .trans_b = true};
+  const NodeCase c = int8_gemm_node(p, 7);
+  const std::vector<float> a = c.inputs[0].tensor->values<float>();
+  const std::vector<float> b = c.inputs[1].tensor->values<float>();  // [N, K] (transB)
+  const float s_x = std::get<float>(c.attrs.at("input_scale"));
+  const std::vector<float> exact = c.make().run()[0].values<float>();
+  const std::vector<float> int8 = c.make().run(1, int8_reference())[0].values<float>();
+  for (int64_t n = 0; n < p.n; ++n) {
+    float w_max = 0.0f;
+    for (int64_t k = 0; k < p.k; ++k) w_max = std::max(w_max, std::fabs(b[n * p.k + k]));
+    const double s_w = kernels::int8_scale(w_max);
+    for (int64_t m = 0; m < p.m; ++m) {
+      double bound = 0.0, magnitude = 0.0;
+      for (int64_t k = 0; k < p.k; ++k) {
+        const double x = std::fabs(a[m * p.k + k]), w = std::fabs(b[n * p.k + k]);
+        bound += x * s_w / 2 + w * s_x / 2 + s_x * s_w / 4;
+        magnitude += x * w;
+      }
+      bound += (2.0 * p.k + 8.0) * std::ldexp(1.0, -24) * magnitude;
+      const size_t i = static_cast<size_t>(m * p.n + n);
+      EXPECT_LE(std::fabs(int8[i] - exact[i]), bound) << "at " << m << ", " << n;
+      EXPECT_NE(int8[i], exact[i]) << "at " << m << ", " << n << ": not quantized";
+    }
+  }
 }
 
 TEST(GemmOptimized, FallsBackWithoutSimd) {

@@ -1,5 +1,5 @@
-// The packed GEMM driver and every micro-kernel this CPU runs (including those no op kernel
-// picks by default; the bf16 ones too), against a double-precision loop written here: odd
+// The packed GEMM driver and every float32 and bf16 micro-kernel this CPU runs (including those
+// no op kernel picks by default), against a double-precision loop written here: odd
 // sizes and tails of M, N and K, K across several K blocks, more than one macro tile,
 // transposed operands, and every epilogue step. Tolerance: |got - exact| <= (K + 8) * 2^-24 * S
 // with S the sum of the magnitudes of all terms of the element (the float error bound of a
@@ -103,10 +103,12 @@ void check(const SgemmMicroKernelInfo& uk, const Problem& p, uint32_t seed, bool
   EXPECT_EQ(bad, 0);
 }
 
+// The float32 and bf16 micro-kernels this CPU runs. (The int8 ones take quantized operands and
+// equal the int8 reference Gemm bitwise: gemm_optimized_test.cpp.)
 std::vector<const SgemmMicroKernelInfo*> runnable_microkernels() {
   std::vector<const SgemmMicroKernelInfo*> out;
   for (const SgemmMicroKernelInfo* uk : all_sgemm_microkernels()) {
-    if (runs_here(*uk)) out.push_back(uk);
+    if (runs_here(*uk) && uk->operands != PackedOperands::kU8S8Quads) out.push_back(uk);
   }
   return out;
 }

@@ -171,8 +171,8 @@ class SessionTest(unittest.TestCase):
         self.assertIn("bad.omni", str(caught.exception))
         with self.assertRaises(omni.Error):
             omni.Session(os.path.join(work, "missing.omni"))
-        with self.assertRaisesRegex(ValueError, "precision must be 'fp32' or 'bf16'"):
-            omni.Session(golden_model("act"), precision="int8")
+        with self.assertRaisesRegex(ValueError, "precision must be 'fp32', 'bf16' or 'int8'"):
+            omni.Session(golden_model("act"), precision="fp16")
         with self.assertRaisesRegex(ValueError, "threads"):
             omni.Session(golden_model("act"), threads=0)
 

@@ -25,7 +25,7 @@ expect 0 "profile over 3 runs \(median per step; sum of medians [0-9.]+ ms\)" --
 expect 0 "%  Conv '" -- "$RUN" "$T/demo.omni" --random-inputs --runs 3 --profile
 expect 2 "--isa takes avx512, avx2, neon or reference, got 'sse'" -- "$RUN" "$T/demo.omni" --isa sse
 expect 0 "Conv '[^']*' +ref$" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --isa reference --steps
-expect 2 "--precision takes fp32 or bf16, got 'int8'" -- "$RUN" "$T/demo.omni" --precision int8
+expect 2 "--precision takes fp32, bf16 or int8, got 'fp16'" -- "$RUN" "$T/demo.omni" --precision fp16
 # The demo's one Gemm is its output head: it stays float32 at bf16 (the policy's bf16 layers: tests/python).
 expect 0 "Gemm 'fc' +gemm_f32_packed_" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --precision bf16 --steps
 expect 0 "\(10 steps, 1 thread, bf16\)" -- "$RUN" "$T/demo.omni" --random-inputs --runs 1 --precision bf16

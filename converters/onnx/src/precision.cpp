@@ -12,6 +12,7 @@
 #include "omni/graph/output_heads.h"
 #include "omni/kernels/half.h"
 #include "omni/kernels/precision.h"
+#include "omni/kernels/quantize.h"
 #include "omni/npy.h"
 #include "omni/omni.h"
 
@@ -20,6 +21,7 @@ namespace omni::onnx_import {
 std::optional<PrecisionMode> parse_precision_mode(std::string_view name) {
   if (name == "fp32") return PrecisionMode::kFp32;
   if (name == "bf16") return PrecisionMode::kBf16;
+  if (name == "int8") return PrecisionMode::kInt8;
   if (name == "auto") return PrecisionMode::kAuto;
   return std::nullopt;
 }
@@ -27,7 +29,16 @@ std::optional<PrecisionMode> parse_precision_mode(std::string_view name) {
 namespace {
 
 std::string_view mode_name(PrecisionMode mode) {
-  return mode == PrecisionMode::kBf16 ? "bf16" : mode == PrecisionMode::kAuto ? "auto" : "fp32";
+  switch (mode) {
+    case PrecisionMode::kBf16:
+      return "bf16";
+    case PrecisionMode::kInt8:
+      return "int8";
+    case PrecisionMode::kAuto:
+      return "auto";
+    default:
+      return "fp32";
+  }
 }
 
 std::string shape_text(std::span<const int64_t> shape) {
@@ -58,10 +69,31 @@ struct Runner {
     return out;
   }
 
-  // Sets the nodes in `bf16` to bfloat16 and every other to float32.
-  void set_bf16(std::span<const size_t> bf16) {
+  // Sets the nodes in `bf16` to bfloat16, those in `int8` to int8 and every other to float32.
+  void set_precisions(std::span<const size_t> bf16, std::span<const size_t> int8 = {}) {
     for (graph::Node& node : graph.nodes) node.precision = DType::kFloat32;
     for (size_t i : bf16) graph.nodes[i].precision = DType::kBFloat16;
+    for (size_t i : int8) graph.nodes[i].precision = DType::kInt8;
+  }
+
+  // The largest |element| of each value over the samples, run at float32 (a copy of the graph
+  // with the values as extra outputs).
+  std::vector<float> max_abs(std::span<const graph::ValueId> values) const {
+    graph::Graph probed = graph;
+    const size_t first = probed.outputs.size();
+    probed.outputs.insert(probed.outputs.end(), values.begin(), values.end());
+    SessionOptions options;
+    options.precision = kernels::Precision::kFloat32;
+    Session session = Session::from_graph(probed, options);
+    std::vector<float> out(values.size(), 0.0f);
+    for (const CalibrationSample& sample : samples) {
+      for (const auto& [name, bytes] : sample) std::memcpy(session.input(name).data(), bytes.data(), bytes.size());
+      session.run();
+      for (size_t v = 0; v < values.size(); ++v) {
+        for (float x : session.output(first + v).values<const float>()) out[v] = std::max(out[v], std::fabs(x));
+      }
+    }
+    return out;
   }
 
   // Runs the samples through a session of the graph at `precision` (unset: the nodes' own),
@@ -251,6 +283,37 @@ void store_bf16_weights(graph::Graph& graph, RunsBf16 runs_bf16, PrecisionReport
   }
 }
 
+// int8 mode: of the Gemm layers among `candidates`, those with an int8 kernel here, each given
+// its input's calibrated scale (the largest |A| over the samples at float32, over 127: the
+// node attribute input_scale). The others are left to bf16 (report.no_int8_kernel).
+template <typename Say>
+std::vector<size_t> choose_int8(Runner& runner, std::span<const size_t> candidates, PrecisionReport& report,
+                                const Say& say) {
+  std::vector<size_t> gemms;
+  std::vector<graph::ValueId> inputs;
+  for (size_t i : candidates) {
+    if (runner.graph.nodes[i].op != "Gemm") continue;
+    gemms.push_back(i);
+    inputs.push_back(runner.graph.nodes[i].inputs[0]);
+  }
+  say("calibrating the inputs of " + std::to_string(gemms.size()) + " Gemm layers for int8");
+  const std::vector<float> max_abs = runner.max_abs(inputs);
+  for (size_t g = 0; g < gemms.size(); ++g) {
+    runner.graph.nodes[gemms[g]].attrs["input_scale"] = kernels::int8_scale(max_abs[g]);
+  }
+  const std::vector<std::string> kernels = runner.kernels(kernels::Precision::kInt8);
+  std::vector<size_t> int8;
+  for (size_t i : gemms) {
+    if (kernels[i].find("qs8") != std::string::npos) {
+      int8.push_back(i);
+    } else {
+      runner.graph.nodes[i].attrs.erase("input_scale");
+      ++report.no_int8_kernel;
+    }
+  }
+  return int8;
+}
+
 }  // namespace
 
 PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
@@ -280,7 +343,7 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
 
   // The errors against float32 with these nodes in bf16 and the others float32.
   auto errors_of = [&](std::span<const size_t> bf16) {
-    runner.set_bf16(bf16);
+    runner.set_precisions(bf16);
     return compare(graph, reference, runner.run(std::nullopt).outputs);
   };
   auto first = [&](size_t count) { return std::span<const size_t>(candidates.data(), count); };
@@ -332,9 +395,18 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     chosen = lo;
     report.over_bound = static_cast<int>(with_kernel - chosen);
   }
-  runner.set_bf16(first(chosen));
+  std::vector<size_t> int8;
+  if (mode == PrecisionMode::kInt8) {
+    int8 = choose_int8(runner, candidates, report, say);
+    std::erase_if(candidates, [&](size_t i) { return std::find(int8.begin(), int8.end(), i) != int8.end(); });
+    chosen = candidates.size();
+    report.no_kernel = static_cast<int>(
+        std::count_if(candidates.begin(), candidates.end(), [&](size_t i) { return !has_bf16_kernel(i); }));
+  }
+  runner.set_precisions(first(chosen), int8);
   report.bf16_layers = static_cast<int>(chosen);
-  if (chosen == 0) {
+  report.int8_layers = static_cast<int>(int8.size());
+  if (chosen == 0 && int8.empty()) {
     report.outputs = compare(graph, reference, reference);
     report.chosen_ms = report.fp32_ms;
   } else {
@@ -343,7 +415,10 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     report.outputs = compare(graph, reference, result.outputs);
     report.chosen_ms = result.median_ms;
   }
-  for (size_t i = 0; i < graph.nodes.size(); ++i) graph.nodes[i].precision = runner.graph.nodes[i].precision;
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    graph.nodes[i].precision = runner.graph.nodes[i].precision;
+    graph.nodes[i].attrs = runner.graph.nodes[i].attrs;  // input_scale
+  }
   store_bf16_weights(
       graph, [&](size_t i) { return graph.nodes[i].precision == DType::kBFloat16 && has_bf16_kernel(i); }, report);
   return report;
@@ -351,16 +426,23 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
 
 std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) {
   char line[512];
-  std::string out = "precision: " + std::string(mode_name(r.mode)) + ": " + std::to_string(r.bf16_layers) + " of " +
-                    std::to_string(r.layers) + " layers in bf16 (float32: " + std::to_string(r.heads) + " output head" +
-                    (r.heads == 1 ? "" : "s");
+  std::string out = "precision: " + std::string(mode_name(r.mode)) + ": " +
+                    (r.mode == PrecisionMode::kInt8
+                         ? std::to_string(r.int8_layers) + " of " + std::to_string(r.layers) +
+                               " layers in int8 (Gemm), " + std::to_string(r.bf16_layers) + " in bf16"
+                         : std::to_string(r.bf16_layers) + " of " + std::to_string(r.layers) + " layers in bf16") +
+                    " (float32: " + std::to_string(r.heads) + " output head" + (r.heads == 1 ? "" : "s");
   if (r.mode == PrecisionMode::kAuto) {
     out += ", " + std::to_string(r.no_kernel) + " without a bf16 kernel here, " + std::to_string(r.over_bound) +
            " to stay within the accuracy bound";
   }
   out += ")";
-  if (r.mode == PrecisionMode::kBf16 && r.no_kernel > 0) {
-    out += "; " + std::to_string(r.no_kernel) + " of them run float32 here, having no bf16 kernel";
+  if (r.mode != PrecisionMode::kAuto && r.no_kernel > 0) {
+    out += "; " + std::to_string(r.no_kernel) + (r.mode == PrecisionMode::kBf16 ? " of them" : " of the bf16 ones") +
+           " run float32 here, having no bf16 kernel";
+  }
+  if (r.no_int8_kernel > 0) {
+    out += "; " + std::to_string(r.no_int8_kernel) + " Gemm layers in bf16, having no int8 kernel here";
   }
   out += "\n";
   if (r.bf16_weights > 0) {

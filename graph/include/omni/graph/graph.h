@@ -38,7 +38,8 @@ struct Node {
   std::vector<ValueId> outputs;
   Attributes attrs;
   // The arithmetic the converter chose for a layer (omni-convert --precision): kFloat32, or
-  // kBFloat16 for operands rounded to bfloat16 and sums in float32. A session runs it so
+  // kBFloat16 for operands rounded to bfloat16 and sums in float32, or kInt8 for quantized
+  // operands and int32 sums (kernels/quantize.h; a Gemm's input_scale). A session runs it so
   // unless SessionOptions::precision overrides; a node without a kernel of that precision
   // runs in float32.
   DType precision = DType::kFloat32;

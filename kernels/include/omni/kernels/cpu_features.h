@@ -27,6 +27,7 @@ struct CpuFeatures {
   bool avx2_fma = false;  // AVX2 and FMA3, with the OS saving YMM state
   bool avx512 = false;    // AVX-512 F, BW, DQ, VL, with the OS saving ZMM and opmask state
   bool avx512_bf16 = false;  // and AVX512-BF16 (vdpbf16ps): the bf16 GEMM's native micro-kernel
+  bool avx512_vnni = false;  // and AVX512-VNNI (vpdpbusd): the int8 GEMM's micro-kernel
   bool neon = false;
 };
 

@@ -8,6 +8,12 @@
 //             an FMA per instruction; on other x86 CPUs the same products through float32 FMAs
 //             (correct, not faster). Where no bf16 kernel exists (aarch64, the reference
 //             kernels) the node runs in float32.
+//   kInt8     (Gemm with constant weights, so far) symmetric int8 operands (quantize.h): the
+//             activations with the node's calibrated `input_scale`, the weights per output
+//             channel, exact int32 sums, the epilogue in float32: vpdpbusd on AVX512-VNNI,
+//             four times the multiply-adds of an FMA per instruction. A node without that
+//             kernel here (no VNNI, aarch64, no `input_scale`) runs in float32; the reference
+//             Gemm computes the int8 form too (the oracle).
 // Other ops (Winograd convolutions, convolutions of fewer than 64 filters, attention, norms)
 // compute in float32 either way.
 #pragma once
@@ -18,9 +24,9 @@
 
 namespace omni::kernels {
 
-enum class Precision { kFloat32, kBf16 };
+enum class Precision { kFloat32, kBf16, kInt8 };
 
-std::string_view precision_name(Precision precision);  // "fp32", "bf16"
+std::string_view precision_name(Precision precision);  // "fp32", "bf16", "int8"
 std::optional<Precision> parse_precision(std::string_view name);
 
 // Whether the bf16 kernels of `op` round input `input` to bfloat16 as they pack it: Gemm's and

@@ -4,6 +4,9 @@
 //   fp32  every node float32 (the default).
 //   bf16  every layer with bf16 kernels (Gemm, MatMul, Conv, FusedConv) in bf16 but the output
 //         heads (omni/graph/output_heads.h).
+//   int8  the Gemm layers (constant weights) with int8 kernels on this machine in int8, their
+//         activations' scales calibrated on the calibration inputs (kernels/quantize.h), every
+//         other layer as bf16 does, the output heads float32. Needs real calibration inputs.
 //   auto  of those layers, the ones that save most for the accuracy they cost, as many as keep
 //         every output within the accuracy bound on the calibration inputs: the layers with a
 //         bf16 kernel on this machine, ordered by their multiply-adds (what bf16 halves) per
@@ -28,9 +31,9 @@
 
 namespace omni::onnx_import {
 
-enum class PrecisionMode { kFp32, kBf16, kAuto };
+enum class PrecisionMode { kFp32, kBf16, kInt8, kAuto };
 
-// "fp32", "bf16", "auto"; nullopt for anything else.
+// "fp32", "bf16", "int8", "auto"; nullopt for anything else.
 std::optional<PrecisionMode> parse_precision_mode(std::string_view name);
 
 // One input of the graph per calibration sample: the raw bytes of each named graph input
@@ -61,6 +64,8 @@ struct PrecisionReport {
   int layers = 0;         // layers with a lower-precision form (heads included)
   int heads = 0;          // of them, output heads (always float32)
   int bf16_layers = 0;    // chosen
+  int int8_layers = 0;    // chosen (int8 mode)
+  int no_int8_kernel = 0;  // int8 mode: Gemm layers left to bf16, having no int8 kernel here
   int no_kernel = 0;      // of the non-heads, those with no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
   // Float32 constants read only by layers running a bf16 kernel here, in operands those

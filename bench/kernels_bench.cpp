@@ -142,7 +142,9 @@ void register_all() {
           ->UseRealTime();
     }
     for (const auto* uk : kernels::gemm::all_sgemm_microkernels()) {
-      if (!kernels::gemm::runs_here(*uk)) continue;
+      // (The int8 kernel with the weights in A, the convolutions', packs them at load: the
+      // whole-model benchmarks time it.)
+      if (!kernels::gemm::runs_here(*uk) || uk->operands == kernels::gemm::PackedOperands::kS8U8Quads) continue;
       for (const GemmShape& s : kGemmShapes) {
         benchmark::RegisterBenchmark(("Sgemm/" + std::string(uk->name) + "/" + s.name + t).c_str(), sgemm_bench, uk, s,
                                      threads)

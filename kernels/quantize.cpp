@@ -38,6 +38,18 @@ bool int8_gemm(const PrepareContext& ctx) {
   return k <= kInt8MaxDepth;
 }
 
+bool int8_conv(const PrepareContext& ctx) {
+  const graph::Node& node = ctx.node();
+  if (ctx.precision() != Precision::kInt8 || (node.op != "Conv" && node.op != "FusedConv")) return false;
+  const float scale = node.attr_float("input_scale", 0.0f);
+  if (!(scale > 0.0f) || !std::isfinite(scale) || node.attr_int("group", 1) != 1) return false;
+  const graph::Value& x = ctx.input(0);
+  const graph::Value& w = ctx.input(1);
+  if (x.is_constant() || !w.is_constant() || x.dtype != DType::kFloat32 || w.dtype != DType::kFloat32) return false;
+  if (x.shape.size() != 3 && x.shape.size() != 4) return false;
+  return graph::numel(w.shape) / w.shape.at(0) <= kInt8MaxDepth;
+}
+
 std::vector<float> int8_output_scales(float input_scale, const std::vector<float>& weight_scales, float alpha) {
   std::vector<float> out(weight_scales.size());
   for (size_t i = 0; i < out.size(); ++i) out[i] = alpha * (input_scale * weight_scales[i]);

@@ -44,10 +44,11 @@ options:
                          the model file, float32 unless omni-convert --precision lowered
                          it); bf16 rounds their operands to bfloat16 and sums in float32
                          (AVX512-BF16's vdpbf16ps where the CPU has it); int8 quantizes the
-                         Gemm layers that carry a calibrated input_scale (omni-convert
-                         --precision int8) and sums in int32 (AVX512-VNNI), the others
-                         float32; every other op (Winograd convolutions and convolutions of
-                         fewer than 64 filters included) stays float32
+                         Gemm and im2col/1x1 convolution layers that carry a calibrated
+                         input_scale (omni-convert --precision int8) and sums in int32
+                         (AVX512-VNNI), the others float32; every other op (Winograd
+                         convolutions and convolutions of fewer than 64 filters included)
+                         stays float32
   --task NAME            run task NAME (one of the model metadata's task_names): sets
                          the task input (metadata task_input), which then needs no --input
   --dabn freeze|adapt    what the DABN layers do with their statistics: freeze (default)

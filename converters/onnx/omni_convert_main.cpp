@@ -32,8 +32,9 @@ Options:
                                  the arithmetic of the layers (Gemm, MatMul, Conv), stored per
                                  layer in the model file (a session runs it unless told a
                                  precision): fp32 (default); bf16 for every layer but the
-                                 output heads; int8 for the Gemm layers with int8 kernels on
-                                 this machine (AVX512-VNNI), their activations' scales from
+                                 output heads; int8 for the Gemm and convolution layers with
+                                 int8 kernels on this machine (AVX512-VNNI; convolutions of 64
+                                 filters or more), their activations' scales from
                                  the calibration inputs (--calibrate is required), the other
                                  layers as bf16; auto for the layers with bf16 kernels on this
                                  machine that save most (multiply-adds) per accuracy lost, as

@@ -1,5 +1,6 @@
 // Conv (ONNX opset 11+): X [N, C, spatial...] * W [M, C / group, kernel...] (+ B [M]) gives
-// Y [N, M, out...]; the window arithmetic is graph/spatial.h's.
+// Y [N, M, out...]; the window arithmetic is graph/spatial.h's. input_scale (ours, as Gemm's:
+// omni-convert --precision int8) is X's calibrated int8 scale; 0, the default, is none.
 #include "omni/graph/op_schema.h"
 #include "omni/graph/spatial.h"
 
@@ -56,7 +57,8 @@ OMNI_REGISTER_OP(conv, {.op = "Conv",
                                   {"group", AttrType::kInt, int64_t{1}},
                                   {"kernel_shape", AttrType::kInts},
                                   {"pads", AttrType::kInts},
-                                  {"strides", AttrType::kInts}},
+                                  {"strides", AttrType::kInts},
+                                  {"input_scale", AttrType::kFloat, 0.0f}},
                         .infer = infer_conv});
 
 }  // namespace omni::graph

@@ -31,7 +31,8 @@ OMNI_REGISTER_OP(fused_conv, {.op = "FusedConv",
                                         {"kernel_shape", AttrType::kInts},
                                         {"pads", AttrType::kInts},
                                         {"strides", AttrType::kInts},
-                                        {"activation", AttrType::kString, std::string()}},
+                                        {"activation", AttrType::kString, std::string()},
+                                        {"input_scale", AttrType::kFloat, 0.0f}},
                               .infer = infer_fused_conv});
 
 }  // namespace omni::graph

@@ -17,8 +17,12 @@
 //
 // At Precision::kBf16 the bf16 micro-kernels multiply: the weights are rounded when packed at
 // load, the im2col rows as each panel is packed (two rows of k staged in float32, stored as one
-// row of pair words); sums and epilogue stay float32. Both forms are one template over the
-// packed operands.
+// row of pair words); sums and epilogue stay float32. At Precision::kInt8 (kernels::int8_conv)
+// the int8 ones: the weights quantized per filter at load, the im2col rows with the node's
+// input_scale as each panel is packed (four rows staged, one row of quad words), the int32
+// sums made float32 with the filter's -128 x weight sum added (row_offset) and its scale as the
+// epilogue's row scale, always in filter rows (no pixel rows). The forms are one template over
+// the packed operands.
 //
 // Supports float32 1-D and 2-D convs with group == 1 and constant weights, on an ISA with an
 // SGEMM micro-kernel; everything else falls back to the reference kernels.
@@ -29,6 +33,7 @@
 #include "omni/graph/spatial.h"
 #include "omni/kernels/cpu_features.h"
 #include "omni/kernels/parallel_for.h"
+#include "omni/kernels/quantize.h"
 #include "omni/kernels/registry.h"
 #include "sgemm.h"
 
@@ -53,6 +58,11 @@ struct ConvGemmState : KernelState {
   bool pixel_rows = false;   // the plan is the transposed GEMM (see the top of the file)
   size_t transposed_floats = 0;  // C^T [pixels, filters] in the scratch, for pixel rows
   bool has_bias = false, has_residual = false, relu = false;
+  // int8: 1 / input_scale, and per filter -128 x its quantized weights' sum and
+  // int8_output_scales.
+  float inv_scale = 1.0f;
+  std::vector<int32_t> row_offset;
+  std::vector<float> row_scale;
 };
 
 std::vector<WindowAxis> conv_axes(const PrepareContext& ctx) {
@@ -69,7 +79,7 @@ PackPanelFn im2col_packer(int width, int64_t stride, PackedOperands operands);
 // bf16 packs each column of the im2col matrix as pairs, a cost per column that the GEMM
 // repays over the filters: with fewer than this many filters, bf16 is the slower (measured, 1
 // thread: the demo policy's convs with 4 to 32 filters 11-72% slower than float32; the 3x240x320
-// policy's with 64 and 128 filters 9-42% faster).
+// policy's with 64 and 128 filters 9-42% faster). int8 packs quads, at the same bound.
 constexpr int64_t kMinBf16Filters = 64;
 
 bool supports_conv_gemm(const PrepareContext& ctx, Isa isa, PackedOperands operands) {
@@ -80,7 +90,8 @@ bool supports_conv_gemm(const PrepareContext& ctx, Isa isa, PackedOperands opera
   const graph::Shape& x = ctx.input(0).shape;
   if (x.size() != 3 && x.size() != 4) return false;
   if (ctx.input(0).dtype != DType::kFloat32 || !ctx.input(1).is_constant()) return false;
-  if (operands == PackedOperands::kBf16Pairs && ctx.input(1).shape.at(0) < kMinBf16Filters) return false;
+  if (operands != PackedOperands::kF32 && ctx.input(1).shape.at(0) < kMinBf16Filters) return false;
+  if (gemm::is_quads(operands) && !int8_conv(ctx)) return false;
   if (ctx.node().attr_int("group", 1) != 1) return false;
   if (ctx.node().op == "FusedConv") {
     const std::string activation = ctx.node().attr_string("activation", "");
@@ -137,13 +148,24 @@ std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
   const int64_t pixels = s->ah.output * s->aw.output;
   const gemm::SgemmMicroKernelInfo* by_filters = gemm::gemm_microkernel(kIsa, kOperands, s->filters);
   const gemm::SgemmMicroKernelInfo* by_pixels = gemm::gemm_microkernel(kIsa, kOperands, pixels);
-  s->pixel_rows = !s->pointwise && im2col_packer(by_pixels->mr, s->aw.stride, kOperands) &&
-                  pixel_rows_cycles(*by_pixels, pixels, s->filters, k) <
-                      gemm_cycles(*by_filters, s->filters, pixels, k);
+  s->pixel_rows =
+      !s->pointwise && !gemm::is_quads(kOperands) && im2col_packer(by_pixels->mr, s->aw.stride, kOperands) &&
+      pixel_rows_cycles(*by_pixels, pixels, s->filters, k) < gemm_cycles(*by_filters, s->filters, pixels, k);
   // W [M, C, kh, kw] is row-major A[M, K] with k = (c, kh, kw), the order im2col writes.
   const gemm::MatrixView weights = gemm::constant_matrix(*ctx.input(1).constant, kOperands, k, 1);
   s->set_packed(1);
-  if (s->pixel_rows) {
+  if constexpr (gemm::is_quads(kOperands)) {
+    const float input_scale = ctx.node().attr_float("input_scale", 1.0f);
+    s->inv_scale = 1.0f / input_scale;
+    // Per filter: the columns of W^T [K, M].
+    const Int8Columns q = quantize_int8_columns(weights.data, 1, k, k, s->filters);
+    s->row_scale = int8_output_scales(input_scale, q.scales);
+    for (int32_t sum : q.sums) s->row_offset.push_back(-128 * sum);
+    s->plan = SgemmPlan(by_filters, s->filters, pixels, k);
+    s->packed_w = gemm::AlignedFloats(s->plan.packed_a_floats());
+    s->plan.pack_a({.row_stride = 1, .col_stride = s->filters, .s8 = q.values.data()}, s->packed_w.data());
+    s->packed_floats = s->plan.packed_b_floats();
+  } else if (s->pixel_rows) {
     s->plan = SgemmPlan(by_pixels, pixels, s->filters, k);
     s->packed_w = gemm::AlignedFloats(s->plan.packed_b_floats());
     s->plan.pack_b(weights.transposed(), s->packed_w.data());  // W^T
@@ -175,24 +197,26 @@ void copy_padded_channel(const ConvGemmState& s, const float* image, int64_t c, 
 }
 
 // Where the rows k = 0, 1, ... of panel q go, one after another: a float32 row is NR words of
-// one k step; bf16 rows k and k + 1 are staged in float32 and stored as the NR pair words of
-// their step (an odd K's last pair padded with zeros by finish()).
+// one k step; the rows of a bf16 or int8 step (2 or 4) are staged in float32 and stored as its
+// NR pair or quad words (a last step short of rows padded with zeros by finish()).
 template <int NR, PackedOperands kOperands> class PanelRows {
+  static constexpr int kRowsPerStep = kOperands == PackedOperands::kBf16Pairs ? 2 : gemm::is_quads(kOperands) ? 4 : 1;
+
  public:
   PanelRows(const ConvGemmState& s, int64_t q, float* packed) : s_(s), q_(q), packed_(packed) {}
   // Where the next row's NR values go.
   float* next() {
-    if constexpr (kOperands == PackedOperands::kF32) {
+    if constexpr (kRowsPerStep == 1) {
       return next_step();
     } else {
-      if (rows_ > 0 && rows_ % 2 == 0) store_pair();
-      return stage_[rows_++ % 2];
+      if (rows_ > 0 && rows_ % kRowsPerStep == 0) store_step();
+      return stage_[rows_++ % kRowsPerStep];
     }
   }
   void finish() {
-    if constexpr (kOperands == PackedOperands::kBf16Pairs) {
-      if (rows_ % 2 == 1) std::fill(stage_[1], stage_[1] + NR, 0.0f);
-      if (rows_ > 0) store_pair();
+    if constexpr (kRowsPerStep > 1) {
+      for (int64_t r = rows_ % kRowsPerStep; r > 0 && r < kRowsPerStep; ++r) std::fill(stage_[r], stage_[r] + NR, 0.0f);
+      if (rows_ > 0) store_step();
     }
   }
 
@@ -208,15 +232,22 @@ template <int NR, PackedOperands kOperands> class PanelRows {
     ++steps_;
     return dst_;
   }
-  void store_pair() { s_.plan.kernel().pack_pairs(stage_[0], stage_[1], NR, next_step()); }
+  void store_step() {
+    if constexpr (kRowsPerStep == 2) {
+      s_.plan.kernel().pack_pairs(stage_[0], stage_[1], NR, next_step());
+    } else {
+      const float* const rows[4] = {stage_[0], stage_[1], stage_[2], stage_[3]};
+      s_.plan.kernel().pack_quads(rows, NR, s_.inv_scale, next_step());
+    }
+  }
 
   const ConvGemmState& s_;
   const int64_t q_;
   float* const packed_;
   float* dst_ = nullptr;
   int64_t steps_ = 0;  // steps stored
-  int64_t rows_ = 0;   // rows handed out (bf16)
-  float stage_[2][NR];
+  int64_t rows_ = 0;   // rows handed out (bf16, int8)
+  float stage_[kRowsPerStep][NR];
 };
 
 // Panel q of the im2col matrix of one image, packed (as a B panel, NR pixels wide; for pixel
@@ -304,8 +335,16 @@ template <PackedOperands kOperands> PackPanelFn im2col_packer_of_width(int width
 }
 
 PackPanelFn im2col_packer(int width, int64_t stride, PackedOperands operands) {
-  return operands == PackedOperands::kF32 ? im2col_packer_of_width<PackedOperands::kF32>(width, stride)
-                                          : im2col_packer_of_width<PackedOperands::kBf16Pairs>(width, stride);
+  switch (operands) {
+    case PackedOperands::kBf16Pairs:
+      return im2col_packer_of_width<PackedOperands::kBf16Pairs>(width, stride);
+    case PackedOperands::kS8U8Quads:
+      return im2col_packer_of_width<PackedOperands::kS8U8Quads>(width, stride);
+    case PackedOperands::kF32:
+      return im2col_packer_of_width<PackedOperands::kF32>(width, stride);
+    default:
+      return nullptr;  // (kU8S8Quads: the activations would be A)
+  }
 }
 
 // Y[f][p] = act(C^T[p][f] + R[f][p]) for filters [f0, f1) of one image (pixel rows).
@@ -345,6 +384,10 @@ void run_conv_gemm(const RunContext& ctx) {
     ep.ld_residual = plan.n();
     ep.relu = s.relu;
   }
+  if (!s.row_scale.empty()) {
+    ep.row_scale = s.row_scale.data();
+    ep.row_offset = s.row_offset.data();
+  }
   // With one row of macro tiles, every tile has B panels of its own: it packs them itself,
   // just before using them (still in its core's cache, and no barrier between).
   const bool fused = !s.pixel_rows && plan.m_blocks() == 1;
@@ -358,7 +401,7 @@ void run_conv_gemm(const RunContext& ctx) {
     const float* source = s.padded_copy ? padded : x_image;
     auto pack = [&](int64_t q) {
       if (s.pointwise) {
-        plan.pack_b_panel({source, plan.n(), 1}, q, packed_cols);
+        plan.pack_b_panel({source, plan.n(), 1, nullptr, nullptr, s.inv_scale}, q, packed_cols);
       } else {
         pack_panel(s, source, q, packed_cols);
       }
@@ -389,8 +432,8 @@ void run_conv_gemm(const RunContext& ctx) {
 }
 
 // Kernels per ISA and packed operands; the 1x1 variant outranks im2col where both apply, and
-// bf16 above float32 (its kernels support a node only at Precision::kBf16).
-constexpr int kIm2colPriority = 10, kPointwisePriority = 20, kBf16Bonus = 1;
+// bf16 and int8 above float32 (their kernels support a node only at their precision).
+constexpr int kIm2colPriority = 10, kPointwisePriority = 20, kBf16Bonus = 1, kInt8Bonus = 1;
 
 #define OMNI_CONV_GEMM_KERNEL(op_type, id, variant, dtype, operands, rank, suffix, isa)          \
   OMNI_REGISTER_KERNEL(id##_##variant##_##dtype##_##suffix,                                      \
@@ -412,6 +455,7 @@ OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, avx2, Isa::kAvx2);
 OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, avx512, Isa::kAvx512);
 OMNI_CONV_GEMM_KERNELS(bf16, PackedOperands::kBf16Pairs, kBf16Bonus, avx2, Isa::kAvx2);
 OMNI_CONV_GEMM_KERNELS(bf16, PackedOperands::kBf16Pairs, kBf16Bonus, avx512, Isa::kAvx512);
+OMNI_CONV_GEMM_KERNELS(qs8, PackedOperands::kS8U8Quads, kInt8Bonus, avx512, Isa::kAvx512);
 #endif
 #if defined(__aarch64__)
 OMNI_CONV_GEMM_KERNELS(f32, PackedOperands::kF32, 0, neon, Isa::kNeon);

@@ -22,7 +22,8 @@ constexpr const SgemmMicroKernelInfo* kMicroKernels[] = {
     &bf16_gemm_12x32_avx512bf16,
     &bf16_gemm_12x32_avx512,
     &bf16_gemm_4x16_avx2,
-    &qs8_gemm_12x32_avx512vnni,
+    &qu8s8_gemm_12x32_avx512vnni,
+    &qs8u8_gemm_12x32_avx512vnni,
 #endif
 #if defined(__aarch64__)
     &sgemm_8x8_neon,
@@ -174,8 +175,9 @@ void pack_stored_bf16_pairs(const uint16_t* base, int64_t line_stride, int64_t k
 // quad words, `width` words per step (see sgemm.h): element kk of line l is
 // base[l * line_stride + kk * k_stride]; k >= K and lines from `count` to `width` are 0
 // (a byte 128 in A: the quantized 0).
-// A (activations): float32 quantized with inv_scale, unsigned bytes q + 128; a line's k
-// contiguous: each line's words in the kernel's vectors, then spread over the steps.
+// The activations: float32 quantized with inv_scale, unsigned bytes q + 128; a line's k
+// contiguous (a row-major A): each line's words in the kernel's vectors, then spread over the
+// steps; lines contiguous (a row-major B): four rows of k at a time, in the kernel's vectors.
 void pack_u8_quads(const SgemmMicroKernelInfo& kernel, const float* base, int64_t line_stride, int64_t k_stride,
                    float inv_scale, int64_t k, int64_t first_step, int64_t steps, int64_t count, int64_t width,
                    float* out) {
@@ -194,6 +196,16 @@ void pack_u8_quads(const SgemmMicroKernelInfo& kernel, const float* base, int64_
     }
     return;
   }
+  if (line_stride == 1) {
+    for (int64_t step = 0; step < steps; ++step, out += width) {
+      const int64_t k0 = 4 * (first_step + step);
+      const float* rows[4];
+      for (int64_t j = 0; j < 4; ++j) rows[j] = k0 + j < k ? base + (k0 + j) * k_stride : nullptr;
+      kernel.pack_quads(rows, static_cast<size_t>(count), inv_scale, out);
+      for (int64_t l = count; l < width; ++l) put(out + l, kZeros);
+    }
+    return;
+  }
   for (int64_t step = 0; step < steps; ++step, out += width) {
     const int64_t k0 = 4 * (first_step + step);
     for (int64_t l = 0; l < width; ++l) {
@@ -208,7 +220,7 @@ void pack_u8_quads(const SgemmMicroKernelInfo& kernel, const float* base, int64_
   }
 }
 
-// B (weights): quantized already (MatrixView::s8), signed bytes as they are. At load only
+// The weights: quantized already (MatrixView::s8), signed bytes as they are. At load only
 // (constants), so plain scalar code.
 void pack_s8_quads(const int8_t* base, int64_t line_stride, int64_t k_stride, int64_t k, int64_t first_step,
                    int64_t steps, int64_t count, int64_t width, float* out) {
@@ -245,6 +257,10 @@ void SgemmPlan::pack_a_panel(MatrixView a, int64_t p, float* packed_a) const {
     if (kernel_->operands == PackedOperands::kU8S8Quads) {
       pack_u8_quads(*kernel_, a.data + row0 * a.row_stride, a.row_stride, a.col_stride, a.inv_scale, k_, k0, kc, rows,
                     mr, out);
+      continue;
+    }
+    if (kernel_->operands == PackedOperands::kS8U8Quads) {
+      pack_s8_quads(a.s8 + row0 * a.row_stride, a.row_stride, a.col_stride, k_, k0, kc, rows, mr, out);
       continue;
     }
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
@@ -294,6 +310,11 @@ void SgemmPlan::pack_b_panel(MatrixView b, int64_t q, float* packed_b) const {
     float* out = packed_b + b_block_offset(q, kb);
     if (kernel_->operands == PackedOperands::kU8S8Quads) {
       pack_s8_quads(b.s8 + col0 * b.col_stride, b.col_stride, b.row_stride, k_, k0, kc, cols, nr, out);
+      continue;
+    }
+    if (kernel_->operands == PackedOperands::kS8U8Quads) {
+      pack_u8_quads(*kernel_, b.data + col0 * b.col_stride, b.col_stride, b.row_stride, b.inv_scale, k_, k0, kc, cols,
+                    nr, out);
       continue;
     }
     if (kernel_->operands == PackedOperands::kBf16Pairs) {
@@ -373,6 +394,7 @@ void SgemmPlan::compute_tile(int64_t t, const float* packed_a, const float* pack
           args.row_scale = ep.row_scale ? ep.row_scale + i : nullptr;
           args.row_shift = ep.row_shift ? ep.row_shift + i : nullptr;
           args.col_shift = ep.col_shift ? ep.col_shift + j : nullptr;
+          args.row_offset = ep.row_offset ? ep.row_offset + i : nullptr;
           args.col_offset = ep.col_offset ? ep.col_offset + j : nullptr;
           args.col_scale = ep.col_scale ? ep.col_scale + j : nullptr;
           args.residual = ep.residual ? ep.residual + i * ep.ld_residual + j : nullptr;

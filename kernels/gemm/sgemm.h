@@ -18,9 +18,10 @@
 // A word is 32 bits: one float32 per k, or for bf16 kernels the bfloat16 pair (k, k + 1) of a
 // k step (k even in the low half, a K of odd length padded with a zero), the operand pairs
 // vdpbf16ps multiplies; for int8 kernels the four k of a step (k = 4s in the low byte, a K
-// that is not a multiple of 4 padded), in A as unsigned bytes q + 128 of the activations, in B
-// as signed bytes q of the weights, what vpdpbusd multiplies (the +128 is taken back in the
-// epilogue: col_offset). Offsets, kc and the packed sizes count words and k steps.
+// that is not a multiple of 4 padded), the activations' operand as unsigned bytes q + 128 and
+// the weights' as signed bytes q, what vpdpbusd multiplies (the +128 is taken back in the
+// epilogue: row_offset or col_offset, -128 x the weights' sums). Which operand is which:
+// PackedOperands. Offsets, kc and the packed sizes count words and k steps.
 //
 // Work split: C is cut into macro tiles (multiples of MR x NR) chosen from the micro-kernel
 // and the GEMM's shape (smaller for small GEMMs, so there are tasks to share), never from the
@@ -45,13 +46,14 @@ namespace omni::kernels::gemm {
 // the tile; every null pointer skips its step):
 //   v = acc * row_scale[r] + row_shift[r] + col_shift[c] + residual_scale * residual[r][c]
 //   v = max(v, 0) with relu
-// where for int8 kernels acc = float(sums[r][c] + col_offset[c]) * col_scale[c] first (the
-// sums are int32 bits in C between K blocks).
+// where for int8 kernels acc = float(sums[r][c] + row_offset[r] + col_offset[c]) * col_scale[c]
+// first (the sums are int32 bits in C between K blocks).
 struct SgemmTileArgs {
   const float* row_scale = nullptr;  // [MR]
   const float* row_shift = nullptr;  // [MR]
   const float* col_shift = nullptr;  // [NR]
   const float* residual = nullptr;   // [MR][ld_residual]
+  const int32_t* row_offset = nullptr;  // [MR], int8 kernels
   const int32_t* col_offset = nullptr;  // [NR], int8 kernels
   const float* col_scale = nullptr;     // [NR], int8 kernels
   size_t ld_residual = 0;
@@ -73,8 +75,13 @@ constexpr size_t kFloatsPerLine = 16;  // of a 64-byte cache line
 using SgemmMicroKernel = void (*)(size_t kc, const float* a, const float* b, float* c, size_t ldc, size_t rows,
                                   size_t cols, const SgemmTileArgs& args);
 
-// What a packed word holds (see above).
-enum class PackedOperands { kF32, kBf16Pairs, kU8S8Quads };
+// What a packed word holds (see above). Quads: kU8S8Quads has the activations in A (a Gemm's
+// rows), kS8U8Quads the weights in A (a convolution's filters).
+enum class PackedOperands { kF32, kBf16Pairs, kU8S8Quads, kS8U8Quads };
+
+constexpr bool is_quads(PackedOperands operands) {
+  return operands == PackedOperands::kU8S8Quads || operands == PackedOperands::kS8U8Quads;
+}
 
 // Whether kernels packing these operands serve a node at this precision: float32 ones at
 // every precision (the fallback), the others only at their own.
@@ -83,6 +90,7 @@ constexpr bool serves(PackedOperands operands, Precision precision) {
     case PackedOperands::kBf16Pairs:
       return precision == Precision::kBf16;
     case PackedOperands::kU8S8Quads:
+    case PackedOperands::kS8U8Quads:
       return precision == Precision::kInt8;
     default:
       return true;
@@ -106,15 +114,15 @@ struct SgemmMicroKernelInfo {
   // And one float32 row along k: n words, the pairs (in[2i], in[2i + 1]), in[j] = 0 for
   // j >= floats (floats >= 2n - 1), at out.
   void (*pack_row_pairs)(const float* in, size_t floats, size_t n, float* out) = nullptr;
-  // int8 kernels: one float32 row along k as n words of unsigned quads, the bytes
-  // quantize_int8(in[4i + j], inv_scale) + 128 (in[j] = 0 for j >= floats, floats > 4n - 4), at out.
+  // int8 kernels, the activations' packers (quantize_int8 with inv_scale, + 128): one float32
+  // row along k as n words, the bytes of in[4i + j] (in[j] = 0 for j >= floats, floats > 4n - 4);
+  // and four float32 rows of k (row j, or zeros where null), n words of (k0[i], ..., k3[i]).
   void (*pack_row_quads)(const float* in, size_t floats, size_t n, float inv_scale, float* out) = nullptr;
+  void (*pack_quads)(const float* const rows[4], size_t n, float inv_scale, float* out) = nullptr;
   // Time per (padded) row of C relative to the ISA's fastest kernel, measured: picks between
   // the kernels of one ISA by how much of their tile M fills.
   float row_cost = 1.0f;
-  int k_per_word() const {
-    return operands == PackedOperands::kBf16Pairs ? 2 : operands == PackedOperands::kU8S8Quads ? 4 : 1;
-  }
+  int k_per_word() const { return operands == PackedOperands::kBf16Pairs ? 2 : is_quads(operands) ? 4 : 1; }
 };
 
 // Whether this CPU runs the micro-kernel (its ISA and any feature beyond it).
@@ -133,8 +141,8 @@ inline const SgemmMicroKernelInfo* sgemm_microkernel(Isa isa, int64_t m) {
 // Element (r, c) of a source matrix is data[r * row_stride + c * col_stride] (transposes are
 // strides). Or, for the packers of bf16 kernels only, the bits of a bfloat16 at the same index
 // of `bf16` (a constant stored so, graph::TensorData::stored_as_bf16), packed as it is; for an
-// int8 kernel's B, the quantized weight at the same index of `s8`. An int8 kernel's A is float
-// data, quantized with `inv_scale` as it is packed.
+// int8 kernel's weights, the quantized weight at the same index of `s8`. An int8 kernel's
+// activations are float data, quantized with `inv_scale` as they are packed.
 struct MatrixView {
   const float* data = nullptr;
   int64_t row_stride = 0;
@@ -154,6 +162,7 @@ struct SgemmEpilogue {
   const float* row_shift = nullptr;  // [M]
   const float* col_shift = nullptr;  // [N]
   const float* residual = nullptr;   // [M][ld_residual]
+  const int32_t* row_offset = nullptr;  // [M], int8 kernels
   const int32_t* col_offset = nullptr;  // [N], int8 kernels
   const float* col_scale = nullptr;     // [N], int8 kernels
   int64_t ld_residual = 0;

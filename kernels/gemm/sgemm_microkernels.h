@@ -15,7 +15,8 @@ extern const SgemmMicroKernelInfo sgemm_12x32_avx512;
 extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512bf16;
 extern const SgemmMicroKernelInfo bf16_gemm_12x32_avx512;
 extern const SgemmMicroKernelInfo bf16_gemm_4x16_avx2;
-extern const SgemmMicroKernelInfo qs8_gemm_12x32_avx512vnni;
+extern const SgemmMicroKernelInfo qu8s8_gemm_12x32_avx512vnni;
+extern const SgemmMicroKernelInfo qs8u8_gemm_12x32_avx512vnni;
 #endif
 #if defined(__aarch64__)
 extern const SgemmMicroKernelInfo sgemm_8x8_neon;

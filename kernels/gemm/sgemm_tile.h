@@ -138,7 +138,9 @@ __attribute__((always_inline)) inline void sgemm_tile(size_t kc, const float* a,
     accumulate_tile<V, MR, NV, O>(kc, a, b, tile, NR, tile, NR, args);
   }
   if (args.finish) {
-    if constexpr (requires { O::kIntegerSums; }) O::dequantize(tile, NR, rows, cols, args.col_offset, args.col_scale);
+    if constexpr (requires { O::kIntegerSums; }) {
+      O::dequantize(tile, NR, rows, cols, args.row_offset, args.col_offset, args.col_scale);
+    }
     finish_tile<V, MR, NV>(tile, c, ldc, rows, cols, args);
   } else {
     copy_tile<V, MR, NV, true>(tile, c, ldc, rows, cols);

@@ -2,11 +2,19 @@
 // axes). Each output row is accumulated tap by tap over (input channel, kd, kh, kw), so every
 // output element sums in one fixed order whatever the thread count; threads split the
 // (batch, filter) planes, which keeps the result bitwise identical for any count.
+//
+// In int8 (kernels::int8_conv; quantize.h), the oracle of the int8 kernels: W quantized per
+// filter at load, X's elements with 1 / input_scale, each output the exact int32 sum of their
+// products over the taps inside the input, then fma(float(sum), output_scale[m], B[m])
+// (float(sum) * output_scale[m] without B): the int8 kernels' epilogue order.
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <optional>
 
 #include "omni/graph/spatial.h"
 #include "omni/kernels/parallel_for.h"
+#include "omni/kernels/quantize.h"
 #include "omni/kernels/registry.h"
 
 namespace omni::kernels {
@@ -22,6 +30,10 @@ struct ConvState : KernelState {
   std::array<WindowAxis, kRank> axes;
   // Per width tap kw: the output columns whose input column is inside the input.
   std::vector<std::pair<int64_t, int64_t>> columns_reading_input;
+  // int8: W quantized per filter (the columns of W^T [K, M]), int8_output_scales, 1 / input_scale.
+  std::optional<Int8Columns> int8_w;
+  std::vector<float> output_scales;
+  float inv_input_scale = 1.0f;
 };
 
 std::unique_ptr<KernelState> prepare_conv(const PrepareContext& ctx) {
@@ -41,6 +53,13 @@ std::unique_ptr<KernelState> prepare_conv(const PrepareContext& ctx) {
   std::copy(axes.begin(), axes.end(), s->axes.begin());
   for (int64_t kw = 0; kw < s->axes[2].kernel; ++kw)
     s->columns_reading_input.push_back(s->axes[2].outputs_reading_input(kw));
+  if (int8_conv(ctx)) {
+    const float input_scale = ctx.node().attr_float("input_scale", 1.0f);
+    const int64_t k = graph::numel(w) / s->filters;
+    s->inv_input_scale = 1.0f / input_scale;
+    s->int8_w = quantize_int8_columns(ctx.input(1).constant->as<float>(), 1, k, k, s->filters);
+    s->output_scales = int8_output_scales(input_scale, s->int8_w->scales);
+  }
   return s;
 }
 
@@ -57,8 +76,48 @@ void accumulate_tap(float* __restrict row, const float* __restrict in_row, float
   }
 }
 
+// int8 (group 1): one output element at a time, its taps in (c, kd, kh, kw) order.
+void run_conv_int8(const RunContext& ctx) {
+  const auto& s = ctx.state_as<ConvState>();
+  const float* x = ctx.inputs[0].as<const float>();
+  const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
+  float* y = ctx.outputs[0].as<float>();
+  const WindowAxis& ad = s.axes[0];
+  const WindowAxis& ah = s.axes[1];
+  const WindowAxis& aw = s.axes[2];
+  const int64_t in_plane = ad.input * ah.input * aw.input;
+  const int64_t out_plane = ad.output * ah.output * aw.output;
+  parallel_for(ctx.threads, s.batch * s.filters, [&](int64_t plane) {
+    const int64_t n = plane / s.filters;
+    const int64_t m = plane % s.filters;
+    for (int64_t o = 0; o < out_plane; ++o) {
+      const int64_t od = o / (ah.output * aw.output), oh = o / aw.output % ah.output, ow = o % aw.output;
+      int32_t acc = 0;
+      int64_t k = 0;  // (c, kd, kh, kw), W's order
+      for (int64_t c = 0; c < s.channels; ++c) {
+        for (int64_t kd = 0; kd < ad.kernel; ++kd) {
+          for (int64_t kh = 0; kh < ah.kernel; ++kh) {
+            for (int64_t kw = 0; kw < aw.kernel; ++kw, ++k) {
+              const int64_t id = ad.window_start(od) + kd * ad.dilation;
+              const int64_t ih = ah.window_start(oh) + kh * ah.dilation;
+              const int64_t iw = aw.window_start(ow) + kw * aw.dilation;
+              if (id < 0 || id >= ad.input || ih < 0 || ih >= ah.input || iw < 0 || iw >= aw.input) continue;
+              const float v = x[(n * s.channels + c) * in_plane + (id * ah.input + ih) * aw.input + iw];
+              acc += quantize_int8(v, s.inv_input_scale) * s.int8_w->at(k, m);
+            }
+          }
+        }
+      }
+      const float scale = s.output_scales[static_cast<size_t>(m)];
+      y[plane * out_plane + o] =
+          bias ? std::fma(static_cast<float>(acc), scale, bias[m]) : static_cast<float>(acc) * scale;
+    }
+  });
+}
+
 void run_conv(const RunContext& ctx) {
   const auto& s = ctx.state_as<ConvState>();
+  if (s.int8_w) return run_conv_int8(ctx);
   const float* x = ctx.inputs[0].as<const float>();
   const float* w = ctx.inputs[1].as<const float>();
   const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;

@@ -353,50 +353,73 @@ struct Avx512Bf16Pairs {
 #endif
 
 #if defined(__AVX512VNNI__)
-// The int8 GEMM tile's operand policy on AVX512-VNNI: one vpdpbusd per k step and vector (A's
-// unsigned quad broadcast, 16 signed quads of B: four products each, added to int32 sums in
-// the bits of the float accumulators).
-struct Avx512VnniU8S8Quads {
+// The int8 GEMM tile's operand policies on AVX512-VNNI: one vpdpbusd per k step and vector
+// (A's quad broadcast, 16 quads of B: four products each, added to int32 sums in the bits of
+// the float accumulators); kUnsignedA: A holds the unsigned quads (the activations), else B.
+template <bool kUnsignedA>
+struct Avx512VnniQuads {
   using Operand = __m512i;
   static constexpr bool kIntegerSums = true;
   static Operand load(const float* p) { return _mm512_load_si512(p); }
   static Operand broadcast(const float* p) { return _mm512_castps_si512(_mm512_set1_ps(*p)); }
   static __m512 fma(Operand a, Operand b, __m512 c) {
-    return _mm512_castsi512_ps(_mm512_dpbusd_epi32(_mm512_castps_si512(c), a, b));
+    const __m512i sums = _mm512_castps_si512(c);
+    return _mm512_castsi512_ps(kUnsignedA ? _mm512_dpbusd_epi32(sums, a, b) : _mm512_dpbusd_epi32(sums, b, a));
   }
   // The first rows x cols of a dense tile (row_floats apart) of int32 sums: float(sum +
-  // offset[c]) * scale[c], in place (a null offset adds 0, a null scale multiplies by 1).
-  static void dequantize(float* tile, size_t row_floats, size_t rows, size_t cols, const int32_t* offset,
-                         const float* scale) {
+  // row_offset[r] + col_offset[c]) * col_scale[c], in place (a null offset adds 0, a null
+  // scale multiplies by 1).
+  static void dequantize(float* tile, size_t row_floats, size_t rows, size_t cols, const int32_t* row_offset,
+                         const int32_t* col_offset, const float* col_scale) {
     for (size_t col = 0; col < cols; col += 16) {
       const __mmask16 m = cols - col >= 16 ? __mmask16{0xffff} : static_cast<__mmask16>((1u << (cols - col)) - 1);
-      const __m512i o = offset ? _mm512_maskz_loadu_epi32(m, offset + col) : _mm512_setzero_si512();
-      const __m512 sc = scale ? _mm512_maskz_loadu_ps(m, scale + col) : _mm512_set1_ps(1.0f);
+      const __m512i o = col_offset ? _mm512_maskz_loadu_epi32(m, col_offset + col) : _mm512_setzero_si512();
+      const __m512 sc = col_scale ? _mm512_maskz_loadu_ps(m, col_scale + col) : _mm512_set1_ps(1.0f);
       for (size_t r = 0; r < rows; ++r) {
         float* t = tile + r * row_floats + col;
-        const __m512i sums = _mm512_add_epi32(_mm512_castps_si512(_mm512_loadu_ps(t)), o);
+        __m512i sums = _mm512_add_epi32(_mm512_castps_si512(_mm512_loadu_ps(t)), o);
+        if (row_offset) sums = _mm512_add_epi32(sums, _mm512_set1_epi32(row_offset[r]));
         _mm512_storeu_ps(t, _mm512_mul_ps(_mm512_maskz_cvtepi32_ps(Avx512::kAll, sums), sc));
       }
     }
   }
 };
 
+// quantize_int8(x * inv) + 128 of 16 floats, as bytes (masked forms: see Avx512).
+inline __m128i u8_quantized(__m512 x, __m512 inv) {
+  const __m512 v = Avx512::min(Avx512::max(_mm512_mul_ps(x, inv), _mm512_set1_ps(-127.0f)), _mm512_set1_ps(127.0f));
+  const __m512i q = _mm512_maskz_cvtps_epi32(Avx512::kAll, v);
+  return _mm_xor_si128(_mm512_maskz_cvtepi32_epi8(Avx512::kAll, q), _mm_set1_epi8(static_cast<char>(0x80)));
+}
+
 // The int8 GEMM's packing of one float32 row along k (SgemmMicroKernelInfo::pack_row_quads):
 // 16 floats at a time quantized (quantize_int8: multiply, vmaxps, vminps, round to nearest
-// even), narrowed to bytes and offset by 128: four words. (Masked forms: see Avx512.)
+// even), narrowed to bytes and offset by 128: four words.
 inline void store_u8_row_quads(const float* in, size_t floats, size_t n, float inv_scale, float* out) {
-  const __m512 inv = _mm512_set1_ps(inv_scale), lo = _mm512_set1_ps(-127.0f), hi = _mm512_set1_ps(127.0f);
-  const __m128i offset = _mm_set1_epi8(static_cast<char>(0x80));
+  const __m512 inv = _mm512_set1_ps(inv_scale);
   for (size_t i = 0; i < n; i += 4) {  // words i .. i + 3: floats 4i .. 4i + 15
     const size_t at = 4 * i;
     const __m512 x = at + 16 <= floats ? _mm512_loadu_ps(in + at)
                      : at < floats ? _mm512_maskz_loadu_ps(static_cast<__mmask16>((1u << (floats - at)) - 1), in + at)
                                    : _mm512_setzero_ps();
-    const __m512 v = Avx512::min(Avx512::max(_mm512_mul_ps(x, inv), lo), hi);
-    const __m512i q = _mm512_maskz_cvtps_epi32(Avx512::kAll, v);
-    const __m128i bytes = _mm_xor_si128(_mm512_maskz_cvtepi32_epi8(Avx512::kAll, q), offset);
     const size_t words = std::min<size_t>(4, n - i);
-    _mm_mask_storeu_epi32(out + i, static_cast<__mmask8>((1u << words) - 1), bytes);
+    _mm_mask_storeu_epi32(out + i, static_cast<__mmask8>((1u << words) - 1), u8_quantized(x, inv));
+  }
+}
+
+// And of four float32 rows of k (SgemmMicroKernelInfo::pack_quads; a null row is zeros): 16
+// columns at a time, the four rows' bytes interleaved into the columns' words.
+inline void store_u8_quads(const float* const rows[4], size_t n, float inv_scale, float* out) {
+  const __m512 inv = _mm512_set1_ps(inv_scale);
+  for (size_t i = 0; i < n; i += 16) {
+    const __mmask16 m = n - i >= 16 ? __mmask16{0xffff} : static_cast<__mmask16>((1u << (n - i)) - 1);
+    __m512i word = _mm512_setzero_si512();
+    for (int j = 0; j < 4; ++j) {
+      const __m512 x = rows[j] ? _mm512_maskz_loadu_ps(m, rows[j] + i) : _mm512_setzero_ps();
+      const __m512i bytes = _mm512_maskz_cvtepu8_epi32(Avx512::kAll, u8_quantized(x, inv));
+      word = _mm512_or_si512(word, _mm512_maskz_slli_epi32(Avx512::kAll, bytes, 8 * j));
+    }
+    _mm512_mask_storeu_epi32(out + i, m, word);
   }
 }
 #endif

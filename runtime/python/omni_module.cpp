@@ -215,9 +215,9 @@ Session(path, threads=1, precision=None, kernels="fastest", max_arena_bytes=0, i
   precision: None (the default: each layer's from the model file, float32 unless
     omni-convert --precision lowered it), "fp32", "bf16" or "int8": with "bf16", Gemm, MatMul
     and the GEMM convolutions (im2col, 1x1) but the output heads multiply operands rounded to
-    bfloat16 and sum in float32; with "int8", the Gemm layers that carry a calibrated
-    input_scale (omni-convert --precision int8) multiply int8-quantized operands and sum in
-    int32, the others float32; every other op (Winograd convolutions and convolutions of fewer
+    bfloat16 and sum in float32; with "int8", the Gemm and im2col/1x1 convolution layers that
+    carry a calibrated input_scale (omni-convert --precision int8) multiply int8-quantized
+    operands and sum in int32, the others float32; every other op (Winograd convolutions and convolutions of fewer
     than 64 filters included) stays float32.
   kernels: "fastest" (the default) or "reference" (the plain reference kernels).
   max_arena_bytes: the largest arena a model may ask for; 0: half the physical memory.

@@ -300,12 +300,12 @@ TEST_F(OnnxCli, PrecisionInt8QuantizesTheGemmLayersWithScalesFromTheCalibrationI
   const graph::Graph g = graph::read_model_file(out.string());
   EXPECT_EQ(precision_of(g, "head"), "float32");
   if (!kernels::cpu_features().avx512_vnni) {
-    EXPECT_NE(r.out.find("precision: int8: 0 of 2 layers in int8 (Gemm), 1 in bf16"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("1 Gemm layers in bf16, having no int8 kernel here"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("precision: int8: 0 of 2 layers in int8, 1 in bf16"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("1 Gemm or convolution layers as bf16, having no int8 kernel here"), std::string::npos)
+        << r.out;
     return;
   }
-  EXPECT_NE(r.out.find("precision: int8: 1 of 2 layers in int8 (Gemm), 0 in bf16 (float32: 1 output head)"),
-            std::string::npos)
+  EXPECT_NE(r.out.find("precision: int8: 1 of 2 layers in int8, 0 in bf16 (float32: 1 output head)"), std::string::npos)
       << r.out;
   EXPECT_EQ(precision_of(g, "body"), "int8");
   for (const graph::Node& n : g.nodes) {

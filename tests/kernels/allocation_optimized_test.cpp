@@ -60,8 +60,25 @@ graph::Graph network() {
   return g;
 }
 
-long allocations_during_second_run(int threads, kernels::Precision precision = kernels::Precision::kFloat32) {
-  Session s = Session::from_graph(network(), fastest(threads, precision));
+// x [1, 8, 20, 20] -> 3x3/2 conv (im2col) -> 1x1 conv (1x1), 64 filters each, with int8
+// input_scales: the convolutions' int8 kernels (network()'s have fewer filters than they take).
+graph::Graph int8_convs() {
+  graph::Graph g;
+  const graph::ValueId x = g.add_input("x", DType::kFloat32, {1, 8, 20, 20});
+  using Ints = std::vector<int64_t>;
+  const graph::ValueId c1 = node(g, "FusedConv", {x, weights(g, "w1", {64, 8, 3, 3}, 1), weights(g, "b1", {64}, 2)},
+                                 {{"strides", Ints{2, 2}},
+                                  {"pads", Ints{1, 1, 1, 1}},
+                                  {"activation", std::string("Relu")},
+                                  {"input_scale", 0.01f}});
+  g.outputs = {node(g, "Conv", {c1, weights(g, "w2", {64, 64, 1, 1}, 3)}, {{"input_scale", 0.02f}})};
+  return g;
+}
+
+// Of network(), or with `convs` of int8_convs().
+long allocations_during_second_run(int threads, kernels::Precision precision = kernels::Precision::kFloat32,
+                                   bool convs = false) {
+  Session s = Session::from_graph(convs ? int8_convs() : network(), fastest(threads, precision));
   bool winograd = false, bf16 = false, int8 = false;
   for (const StepInfo& step : s.steps()) {
     if (step.node.find("Reshape") == std::string::npos && step.node.find("Transpose") == std::string::npos) {
@@ -71,7 +88,7 @@ long allocations_during_second_run(int threads, kernels::Precision precision = k
     bf16 |= step.kernel.find("bf16") != std::string::npos;
     int8 |= step.kernel.find("qs8") != std::string::npos;
   }
-  EXPECT_TRUE(winograd);
+  EXPECT_EQ(winograd, !convs);
 #if defined(__x86_64__)
   EXPECT_EQ(bf16, precision == kernels::Precision::kBf16);
 #endif
@@ -91,6 +108,8 @@ TEST(OptimizedKernelsAllocation, RunAllocatesNothingAfterTheFirstRun) {
     EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kBf16), 0);
     EXPECT_EQ(allocations_during_second_run(1, kernels::Precision::kInt8), 0);
     EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kInt8), 0);
+    EXPECT_EQ(allocations_during_second_run(1, kernels::Precision::kInt8, true), 0);
+    EXPECT_EQ(allocations_during_second_run(2, kernels::Precision::kInt8, true), 0);
   }
 }
 

@@ -2,8 +2,9 @@
 // on every ISA of this CPU: ResNet18's layer kinds at small sizes, odd channel counts and
 // spatial tails, stride / pad / dilation variants, 1-D convs, batches, bias, residual and
 // ReLU, plus randomized shapes; their bf16 forms (Precision::kBf16) on the layer kinds, pixel
-// rows, odd K and random shapes; and the cases that must stay with the reference. Tolerance
-// and determinism checks: optimized_test_util.h.
+// rows, odd K and random shapes; their int8 forms (Precision::kInt8: bitwise the int8 reference
+// Conv) on the same; and the cases that must stay with the reference. Tolerance and determinism
+// checks: optimized_test_util.h.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -199,6 +200,98 @@ TEST(ConvOptimized, Bf16) {
     ConvCase c = random_case(rng);
     c.m += 63;  // 64 ... 103 filters
     expect_case(c, 2000 + static_cast<uint32_t>(i) * 10, bf16);
+  }
+}
+
+void expect_int8_case(const ConvCase& p, uint32_t seed) {
+  SCOPED_TRACE("int8 N" + std::to_string(p.n) + " C" + std::to_string(p.c) + " " + std::to_string(p.h) + "x" +
+               std::to_string(p.w) + " M" + std::to_string(p.m) + " k" + std::to_string(p.kh) + "x" +
+               std::to_string(p.kw) + " s" + std::to_string(p.stride_h) + "," + std::to_string(p.stride_w) + " d" +
+               std::to_string(p.dil_h) + "," + std::to_string(p.dil_w) + (p.bias ? " bias" : "") +
+               (p.residual ? " residual" : "") + (p.relu ? " relu" : "") + (p.one_d ? " 1-D" : ""));
+  expect_int8_matches_reference(with_input_scale(make_case(p, seed)), is_1x1(p) && !p.one_d ? "1x1" : "im2col");
+}
+
+TEST(ConvOptimized, Int8EqualsTheInt8ReferenceBitwise) {
+  // As the bf16 cases: the stem (K = 147, not a multiple of 4: the last quad is padding),
+  // 3x3/2, several K blocks, 1x1 with a residual, 1x1/2, a batch, 1-D, and random shapes.
+  expect_int8_case({.c = 3,
+                    .h = 32,
+                    .w = 32,
+                    .m = 64,
+                    .kh = 7,
+                    .kw = 7,
+                    .stride_h = 2,
+                    .stride_w = 2,
+                    .pad_top = 3,
+                    .pad_left = 3,
+                    .pad_bottom = 3,
+                    .pad_right = 3,
+                    .relu = true},
+                   1);
+  expect_int8_case({.c = 16, .h = 14, .w = 14, .m = 67, .stride_h = 2, .stride_w = 2, .relu = true}, 4);
+  expect_int8_case({.c = 250, .h = 6, .w = 6, .m = 70, .residual = true}, 7);  // K = 2250: two K blocks
+  expect_int8_case({.c = 32,
+                    .h = 7,
+                    .w = 7,
+                    .m = 88,
+                    .kh = 1,
+                    .kw = 1,
+                    .pad_top = 0,
+                    .pad_left = 0,
+                    .pad_bottom = 0,
+                    .pad_right = 0,
+                    .residual = true,
+                    .relu = true},
+                   6);
+  expect_int8_case({.c = 13,
+                    .h = 14,
+                    .w = 14,
+                    .m = 96,
+                    .kh = 1,
+                    .kw = 1,
+                    .stride_h = 2,
+                    .stride_w = 2,
+                    .pad_top = 0,
+                    .pad_left = 0,
+                    .pad_bottom = 0,
+                    .pad_right = 0},
+                   5);
+  expect_int8_case({.n = 2, .c = 64, .h = 14, .w = 14, .m = 64, .stride_h = 2, .stride_w = 2, .residual = true}, 33);
+  expect_int8_case({.c = 5, .w = 30, .m = 65, .kw = 5, .one_d = true}, 9);
+  std::mt19937 rng(44);
+  for (int i = 0; i < 20; ++i) {
+    ConvCase c = random_case(rng);
+    c.m += 63;  // 64 ... 103 filters
+    expect_int8_case(c, 3000 + static_cast<uint32_t>(i) * 10);
+  }
+}
+
+TEST(ConvOptimized, Int8ReferenceIsWithinItsQuantizationOfFloat32) {
+  // Each product x * w moves by at most |x| s_w / 2 + |w| s_x / 2 + s_x s_w / 4 (s_w: the
+  // filter's scale), bounded here with the largest |x| and the filter's largest |w| over its K
+  // taps; float32's own rounding as optimized_test_util.h allows it.
+  const ConvCase p{.c = 6, .h = 9, .w = 9, .m = 5, .stride_h = 2};
+  const NodeCase c = with_input_scale(make_case(p, 11));
+  const std::vector<float> x = c.inputs[0].tensor->values<float>();
+  const std::vector<float> w = c.inputs[1].tensor->values<float>();
+  const float s_x = std::get<float>(c.attrs.at("input_scale"));
+  const std::vector<float> exact = c.make().run()[0].values<float>();
+  const std::vector<float> int8 = c.make().run(1, int8_reference())[0].values<float>();
+  const int64_t k = p.c * p.kh * p.kw;
+  float x_max = 0.0f;
+  for (float v : x) x_max = std::max(x_max, std::fabs(v));
+  const size_t per_filter = exact.size() / static_cast<size_t>(p.m);
+  for (int64_t m = 0; m < p.m; ++m) {
+    float w_max = 0.0f;
+    for (int64_t i = 0; i < k; ++i) w_max = std::max(w_max, std::fabs(w[m * k + i]));
+    const double s_w = kernels::int8_scale(w_max);
+    const double bound = k * (x_max * s_w / 2 + w_max * s_x / 2 + s_x * s_w / 4) +
+                         (2.0 * k + 8.0) * std::ldexp(1.0, -24) * k * x_max * w_max;
+    for (size_t i = m * per_filter; i < (m + 1) * per_filter; ++i) {
+      EXPECT_LE(std::fabs(int8[i] - exact[i]), bound) << "at " << i;
+      EXPECT_NE(int8[i], exact[i]) << "at " << i << ": not quantized";
+    }
   }
 }
 

@@ -9,8 +9,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "omni/kernels/cpu_features.h"
-#include "omni/kernels/quantize.h"
 #include "optimized_test_util.h"
 
 namespace omni::testing {
@@ -107,39 +105,9 @@ TEST(GemmOptimized, Bf16) {
               seed++ * 3, kernels::Precision::kBf16);
 }
 
-SessionOptions int8_reference() {
-  SessionOptions o = OpTest::reference_options();
-  o.precision = kernels::Precision::kInt8;
-  o.float32_heads = false;  // the node under test is its graph's output head
-  return o;
-}
-
-// The case with A's input_scale from its largest |value| times `headroom` (< 1: the largest
-// values clamp).
-NodeCase int8_gemm_node(const GemmCase& p, uint32_t seed, float headroom = 1.0f) {
-  NodeCase c = gemm_node(p, seed);
-  const std::vector<float> a = c.inputs[0].tensor->values<float>();
-  float max_abs = 0.0f;
-  for (float v : a) max_abs = std::max(max_abs, std::fabs(v));
-  return c.attr("input_scale", kernels::int8_scale(max_abs * headroom));
-}
-
 void expect_int8_case(const GemmCase& p, uint32_t seed, float headroom = 1.0f) {
   SCOPED_TRACE(describe(p, kernels::Precision::kInt8) + " headroom " + std::to_string(headroom));
-  const NodeCase c = int8_gemm_node(p, seed, headroom);
-  const Tensor expected = c.make().run(1, int8_reference())[0];
-  for (Isa isa : optimized_isas()) {
-    ScopedIsaCap cap(isa);
-    SCOPED_TRACE(std::string("isa ") + std::string(kernels::isa_name(isa)));
-    const bool vnni = isa == Isa::kAvx512 && kernels::cpu_features().avx512_vnni;
-    const std::string kernel = chosen_kernel(c, kernels::Precision::kInt8);
-    EXPECT_EQ(kernel.find("qs8") != std::string::npos, vnni) << "chose " << kernel;
-    if (!vnni) continue;  // the float32 kernel: its own tests
-    for (int threads = 1; threads <= kMaxTestThreads; ++threads) {
-      EXPECT_EQ(c.make().run(1, fastest(threads, kernels::Precision::kInt8))[0].bytes, expected.bytes)
-          << threads << " threads: not the int8 reference's bits";
-    }
-  }
+  expect_int8_matches_reference(with_input_scale(gemm_node(p, seed), headroom), "gemm_qs8_packed");
 }
 
 TEST(GemmOptimized, Int8EqualsTheInt8ReferenceBitwise) {
@@ -175,7 +143,7 @@ TEST(GemmOptimized, Int8ReferenceIsWithinItsQuantizationOfFloat32) {
   // s_w[n] / 2, so each product a * w by at most |a| s_w / 2 + |w| s_x / 2 + s_x s_w / 4; the
   // float32 sum adds its own rounding (the Gemm tolerance of optimized_test_util.h).
   const GemmCase p{.m = 9, .n = 11, .k = 50, .trans_b = true};
-  const NodeCase c = int8_gemm_node(p, 7);
+  const NodeCase c = with_input_scale(gemm_node(p, 7));
   const std::vector<float> a = c.inputs[0].tensor->values<float>();
   const std::vector<float> b = c.inputs[1].tensor->values<float>();  // [N, K] (transB)
   const float s_x = std::get<float>(c.attrs.at("input_scale"));

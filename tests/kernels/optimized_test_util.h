@@ -15,10 +15,15 @@
 // Precision::kBf16 the optimized kernel multiplies operands rounded to bfloat16 (8 significant
 // bits: relative error <= 2^-8 each), so each product is off by at most (2^-7 + 2^-16) of its
 // magnitude: (2^-7 + 2^-15) * S more is allowed.
+//
+// At Precision::kInt8 the sums are exact int32 and the epilogue takes the reference's order of
+// roundings, so an int8 kernel must equal the int8 reference kernel bitwise
+// (expect_int8_matches_reference).
 #pragma once
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -27,6 +32,7 @@
 
 #include "omni/graph/graph.h"
 #include "omni/kernels/cpu_features.h"
+#include "omni/kernels/quantize.h"
 #include "omni/omni.h"
 #include "op_test.h"
 
@@ -149,6 +155,42 @@ inline void expect_matches_reference(const NodeCase& c, int64_t k, const std::st
       }
     }
     EXPECT_EQ(bad, 0u) << "elements outside the tolerance";
+  }
+}
+
+// The reference kernels at Precision::kInt8 (the int8 oracle).
+inline SessionOptions int8_reference() {
+  SessionOptions o = OpTest::reference_options();
+  o.precision = kernels::Precision::kInt8;
+  o.float32_heads = false;  // the node under test is its graph's output head
+  return o;
+}
+
+// The case with input 0's int8 input_scale from its largest |value| times `headroom` (< 1:
+// the largest values clamp).
+inline NodeCase with_input_scale(NodeCase c, float headroom = 1.0f) {
+  float max_abs = 0.0f;
+  for (float v : c.inputs[0].tensor->values<float>()) max_abs = std::max(max_abs, std::fabs(v));
+  return c.attr("input_scale", kernels::int8_scale(max_abs * headroom));
+}
+
+// Runs the case (with an input_scale) at Precision::kInt8 on every optimized ISA: where the CPU
+// has AVX512-VNNI the int8 kernel (a `variant` one) is chosen and equals the int8 reference's
+// bits at 1 to kMaxTestThreads threads; elsewhere no int8 kernel is chosen.
+inline void expect_int8_matches_reference(const NodeCase& c, const std::string& variant) {
+  const Tensor expected = c.make().run(1, int8_reference())[0];
+  for (Isa isa : optimized_isas()) {
+    ScopedIsaCap cap(isa);
+    SCOPED_TRACE(std::string("isa ") + std::string(kernels::isa_name(isa)));
+    const bool vnni = isa == Isa::kAvx512 && kernels::cpu_features().avx512_vnni;
+    const std::string kernel = chosen_kernel(c, kernels::Precision::kInt8);
+    EXPECT_EQ(kernel.find("qs8") != std::string::npos, vnni) << "chose " << kernel;
+    if (!vnni) continue;  // a float32 kernel: its own tests
+    EXPECT_NE(kernel.find(variant), std::string::npos) << "chose " << kernel << ", expected a " << variant << " kernel";
+    for (int threads = 1; threads <= kMaxTestThreads; ++threads) {
+      EXPECT_EQ(c.make().run(1, fastest(threads, kernels::Precision::kInt8))[0].bytes, expected.bytes)
+          << threads << " threads: not the int8 reference's bits";
+    }
   }
 }
 

@@ -104,11 +104,11 @@ void check(const SgemmMicroKernelInfo& uk, const Problem& p, uint32_t seed, bool
 }
 
 // The float32 and bf16 micro-kernels this CPU runs. (The int8 ones take quantized operands and
-// equal the int8 reference Gemm bitwise: gemm_optimized_test.cpp.)
+// equal the int8 reference Gemm and Conv bitwise: gemm_optimized_test.cpp, conv_optimized_test.cpp.)
 std::vector<const SgemmMicroKernelInfo*> runnable_microkernels() {
   std::vector<const SgemmMicroKernelInfo*> out;
   for (const SgemmMicroKernelInfo* uk : all_sgemm_microkernels()) {
-    if (runs_here(*uk) && uk->operands != PackedOperands::kU8S8Quads) out.push_back(uk);
+    if (runs_here(*uk) && !is_quads(uk->operands)) out.push_back(uk);
   }
   return out;
 }

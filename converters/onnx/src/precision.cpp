@@ -283,27 +283,29 @@ void store_bf16_weights(graph::Graph& graph, RunsBf16 runs_bf16, PrecisionReport
   }
 }
 
-// int8 mode: of the Gemm layers among `candidates`, those with an int8 kernel here, each given
-// its input's calibrated scale (the largest |A| over the samples at float32, over 127: the
-// node attribute input_scale). The others are left to bf16 (report.no_int8_kernel).
+// int8 mode: of the Gemm and convolution layers among `candidates`, those with an int8 kernel
+// here, each given its input's calibrated scale (the largest |input 0| over the samples at
+// float32, over 127: the node attribute input_scale). The others are left to bf16
+// (report.no_int8_kernel).
 template <typename Say>
 std::vector<size_t> choose_int8(Runner& runner, std::span<const size_t> candidates, PrecisionReport& report,
                                 const Say& say) {
-  std::vector<size_t> gemms;
+  std::vector<size_t> layers;
   std::vector<graph::ValueId> inputs;
   for (size_t i : candidates) {
-    if (runner.graph.nodes[i].op != "Gemm") continue;
-    gemms.push_back(i);
+    const std::string& op = runner.graph.nodes[i].op;
+    if (op != "Gemm" && op != "Conv" && op != "FusedConv") continue;
+    layers.push_back(i);
     inputs.push_back(runner.graph.nodes[i].inputs[0]);
   }
-  say("calibrating the inputs of " + std::to_string(gemms.size()) + " Gemm layers for int8");
+  say("calibrating the inputs of " + std::to_string(layers.size()) + " Gemm and convolution layers for int8");
   const std::vector<float> max_abs = runner.max_abs(inputs);
-  for (size_t g = 0; g < gemms.size(); ++g) {
-    runner.graph.nodes[gemms[g]].attrs["input_scale"] = kernels::int8_scale(max_abs[g]);
+  for (size_t l = 0; l < layers.size(); ++l) {
+    runner.graph.nodes[layers[l]].attrs["input_scale"] = kernels::int8_scale(max_abs[l]);
   }
   const std::vector<std::string> kernels = runner.kernels(kernels::Precision::kInt8);
   std::vector<size_t> int8;
-  for (size_t i : gemms) {
+  for (size_t i : layers) {
     if (kernels[i].find("qs8") != std::string::npos) {
       int8.push_back(i);
     } else {
@@ -428,8 +430,8 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
   char line[512];
   std::string out = "precision: " + std::string(mode_name(r.mode)) + ": " +
                     (r.mode == PrecisionMode::kInt8
-                         ? std::to_string(r.int8_layers) + " of " + std::to_string(r.layers) +
-                               " layers in int8 (Gemm), " + std::to_string(r.bf16_layers) + " in bf16"
+                         ? std::to_string(r.int8_layers) + " of " + std::to_string(r.layers) + " layers in int8, " +
+                               std::to_string(r.bf16_layers) + " in bf16"
                          : std::to_string(r.bf16_layers) + " of " + std::to_string(r.layers) + " layers in bf16") +
                     " (float32: " + std::to_string(r.heads) + " output head" + (r.heads == 1 ? "" : "s");
   if (r.mode == PrecisionMode::kAuto) {
@@ -442,7 +444,7 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
            " run float32 here, having no bf16 kernel";
   }
   if (r.no_int8_kernel > 0) {
-    out += "; " + std::to_string(r.no_int8_kernel) + " Gemm layers in bf16, having no int8 kernel here";
+    out += "; " + std::to_string(r.no_int8_kernel) + " Gemm or convolution layers as bf16, having no int8 kernel here";
   }
   out += "\n";
   if (r.bf16_weights > 0) {

@@ -8,14 +8,15 @@
 //             an FMA per instruction; on other x86 CPUs the same products through float32 FMAs
 //             (correct, not faster). Where no bf16 kernel exists (aarch64, the reference
 //             kernels) the node runs in float32.
-//   kInt8     (Gemm with constant weights, so far) symmetric int8 operands (quantize.h): the
-//             activations with the node's calibrated `input_scale`, the weights per output
-//             channel, exact int32 sums, the epilogue in float32: vpdpbusd on AVX512-VNNI,
-//             four times the multiply-adds of an FMA per instruction. A node without that
-//             kernel here (no VNNI, aarch64, no `input_scale`) runs in float32; the reference
-//             Gemm computes the int8 form too (the oracle).
-// Other ops (Winograd convolutions, convolutions of fewer than 64 filters, attention, norms)
-// compute in float32 either way.
+//   kInt8     (Gemm and the im2col/1x1 convolutions with constant weights) symmetric int8
+//             operands (quantize.h): the activations with the node's calibrated
+//             `input_scale`, the weights per output channel, exact int32 sums, the epilogue
+//             in float32: vpdpbusd on AVX512-VNNI, four times the multiply-adds of an FMA per
+//             instruction. A node without that kernel here (no VNNI, aarch64, no
+//             `input_scale`) runs in float32; the reference Gemm and Conv compute the int8
+//             form too (the oracle).
+// Other ops (MatMul in int8, Winograd convolutions, convolutions of fewer than 64 filters,
+// attention, norms) compute in float32 either way.
 #pragma once
 
 #include <cstddef>

@@ -50,6 +50,9 @@ class PrepareContext;
 // `input_scale`, float32 A at run time, constant float32 B, K <= kInt8MaxDepth. The
 // reference Gemm and the int8 kernels then compute the same sums.
 bool int8_gemm(const PrepareContext& ctx);
+// And a Conv or FusedConv: Precision::kInt8, a positive finite `input_scale`, float32 X of
+// rank 3 or 4, constant float32 W, group 1, K = C x kernel <= kInt8MaxDepth.
+bool int8_conv(const PrepareContext& ctx);
 
 // alpha * (input_scale * scales[n]) for each column: what one column's int32 sums are multiplied by.
 std::vector<float> int8_output_scales(float input_scale, const std::vector<float>& weight_scales, float alpha = 1.0f);

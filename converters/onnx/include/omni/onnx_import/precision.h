@@ -4,7 +4,7 @@
 //   fp32  every node float32 (the default).
 //   bf16  every layer with bf16 kernels (Gemm, MatMul, Conv, FusedConv) in bf16 but the output
 //         heads (omni/graph/output_heads.h).
-//   int8  the Gemm layers (constant weights) with int8 kernels on this machine in int8, their
+//   int8  the Gemm and convolution layers with int8 kernels on this machine in int8, their
 //         activations' scales calibrated on the calibration inputs (kernels/quantize.h), every
 //         other layer as bf16 does, the output heads float32. Needs real calibration inputs.
 //   auto  of those layers, the ones that save most for the accuracy they cost, as many as keep
@@ -65,7 +65,7 @@ struct PrecisionReport {
   int heads = 0;          // of them, output heads (always float32)
   int bf16_layers = 0;    // chosen
   int int8_layers = 0;    // chosen (int8 mode)
-  int no_int8_kernel = 0;  // int8 mode: Gemm layers left to bf16, having no int8 kernel here
+  int no_int8_kernel = 0;  // int8 mode: Gemm and convolution layers left to bf16, having no int8 kernel here
   int no_kernel = 0;      // of the non-heads, those with no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
   // Float32 constants read only by layers running a bf16 kernel here, in operands those

@@ -249,9 +249,9 @@ int convert(const Args& args) {
         args.calibrate_dir.empty() ? args.calibrate
                                    : omni::onnx_import::calibration_files_in(graph, args.calibrate_dir);
     const auto samples = omni::onnx_import::calibration_samples(graph, files);
-    const auto report = omni::onnx_import::choose_precision(graph, args.precision, samples, [](const std::string& m) {
-      std::fprintf(stderr, "omni-convert: precision: %s\n", m.c_str());
-    });
+    const auto report = omni::onnx_import::choose_precision(
+        graph, args.precision, samples, !files.empty(),
+        [](const std::string& m) { std::fprintf(stderr, "omni-convert: precision: %s\n", m.c_str()); });
     precision_report = omni::onnx_import::describe(report, samples.size(), !files.empty());
   }
   omni::graph::write_model_file(graph, args.output);

@@ -301,8 +301,7 @@ TEST_F(OnnxCli, PrecisionInt8QuantizesTheGemmLayersWithScalesFromTheCalibrationI
   EXPECT_EQ(precision_of(g, "head"), "float32");
   if (!kernels::cpu_features().avx512_vnni) {
     EXPECT_NE(r.out.find("precision: int8: 0 of 2 layers in int8, 1 in bf16"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("1 Gemm or convolution layers as bf16, having no int8 kernel here"), std::string::npos)
-        << r.out;
+    EXPECT_NE(r.out.find("1 Gemm or convolution layers have no int8 kernel here"), std::string::npos) << r.out;
     return;
   }
   EXPECT_NE(r.out.find("precision: int8: 1 of 2 layers in int8, 0 in bf16 (float32: 1 output head)"), std::string::npos)
@@ -313,6 +312,24 @@ TEST_F(OnnxCli, PrecisionInt8QuantizesTheGemmLayersWithScalesFromTheCalibrationI
       EXPECT_EQ(n.attr_float("input_scale", 0.0f), kernels::int8_scale(2.5f));
     }
   }
+}
+
+TEST_F(OnnxCli, PrecisionAutoWithCalibrationInputsTakesInt8WhereItStaysWithinTheBound) {
+  // The body in int8 moves y by 0.016 at most on these inputs (bound 0.06): auto takes it (after
+  // bf16, which it replaces). x = [257, -256] (the test above) is over the bound in int8 too.
+  const fs::path in = write_model("two.onnx", two_layers()), out = dir_ / "auto8.omni";
+  const std::string x = (dir_ / "x.npy").string();
+  const std::vector<float> values = {0.5f, 2.5f, 1.0f, 0.25f};
+  write_npy(x, DType::kFloat32, {2, 1, 2}, values.data());
+  const Result r = convert(in.string() + " -o " + out.string() + " --precision auto --calibrate x=" + x);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(": within)"), std::string::npos) << r.out;
+  const graph::Graph g = graph::read_model_file(out.string());
+  if (kernels::cpu_features().avx512_vnni) {
+    EXPECT_NE(r.out.find("precision: auto: 0 of 2 layers in bf16, 1 in int8"), std::string::npos) << r.out;
+    EXPECT_EQ(precision_of(g, "body"), "int8");
+  }
+  EXPECT_EQ(precision_of(g, "head"), "float32");
 }
 
 TEST_F(OnnxCli, PrecisionErrorsNameWhatIsWrong) {

@@ -283,12 +283,11 @@ void store_bf16_weights(graph::Graph& graph, RunsBf16 runs_bf16, PrecisionReport
   }
 }
 
-// int8 mode: of the Gemm and convolution layers among `candidates`, those with an int8 kernel
-// here, each given its input's calibrated scale (the largest |input 0| over the samples at
-// float32, over 127: the node attribute input_scale). The others are left to bf16
-// (report.no_int8_kernel).
+// Of the Gemm and convolution layers among `candidates`, those with an int8 kernel here, each
+// given its input's calibrated scale (the largest |input 0| over the samples at float32, over
+// 127: the node attribute input_scale). The others are counted in report.no_int8_kernel.
 template <typename Say>
-std::vector<size_t> choose_int8(Runner& runner, std::span<const size_t> candidates, PrecisionReport& report,
+std::vector<size_t> int8_layers(Runner& runner, std::span<const size_t> candidates, PrecisionReport& report,
                                 const Say& say) {
   std::vector<size_t> layers;
   std::vector<graph::ValueId> inputs;
@@ -316,10 +315,42 @@ std::vector<size_t> choose_int8(Runner& runner, std::span<const size_t> candidat
   return int8;
 }
 
+// auto: reorders [begin, end) by worth, the multiply-adds (what a lower precision saves) per
+// share of the bound that the layer alone in it costs (`alone(i)`: its errors), most first, and
+// returns the length of the longest prefix whose errors (`prefix(n)`) stay within the bound
+// (bisection: the empty prefix passes, as no layer always does). Shares are measured (one
+// session per layer) and deterministic: outputs are bitwise reproducible, so a conversion does
+// not depend on the machine's timing.
+template <typename Alone, typename Prefix, typename Say>
+size_t longest_prefix_within(const graph::Graph& graph, std::vector<size_t>::iterator begin,
+                             std::vector<size_t>::iterator end, std::string_view precision, const Alone& alone,
+                             const Prefix& prefix, const Say& say) {
+  const size_t count = static_cast<size_t>(end - begin);
+  std::vector<double> worth(graph.nodes.size(), 0.0);
+  for (size_t c = 0; c < count; ++c) {
+    const size_t i = begin[static_cast<std::ptrdiff_t>(c)];
+    say("the accuracy of layer " + std::to_string(c + 1) + " of " + std::to_string(count) + " in " +
+        std::string(precision) + " (" + graph.nodes[i].label() + ")");
+    double share = 0.0;
+    for (const OutputError& e : alone(i)) share = std::max(share, e.max_abs_error / e.bound);
+    worth[i] = multiply_adds(graph, graph.nodes[i]) / std::max(share, 1e-9);
+  }
+  std::stable_sort(begin, end, [&](size_t a, size_t b) { return worth[a] > worth[b]; });
+  size_t lo = 0, hi = count;
+  say("trying all " + std::to_string(count) + " layers in " + std::string(precision));
+  if (within(prefix(count))) return count;
+  while (hi - lo > 1) {
+    const size_t mid = (lo + hi) / 2;
+    say("trying the first " + std::to_string(mid) + " in " + std::string(precision));
+    (within(prefix(mid)) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
 }  // namespace
 
 PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
-                                 void (*progress)(const std::string& message)) {
+                                 bool with_int8, void (*progress)(const std::string& message)) {
   check(!samples.empty(), "choosing a precision needs at least one calibration input");
   auto say = [&](const std::string& message) {
     if (progress) progress(message);
@@ -343,9 +374,9 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   const std::vector<Outputs>& reference = fp32.outputs;
   report.fp32_ms = fp32.median_ms;
 
-  // The errors against float32 with these nodes in bf16 and the others float32.
-  auto errors_of = [&](std::span<const size_t> bf16) {
-    runner.set_precisions(bf16);
+  // The errors against float32 with these nodes in bf16, those in int8, the others float32.
+  auto errors_of = [&](std::span<const size_t> bf16, std::span<const size_t> int8 = {}) {
+    runner.set_precisions(bf16, int8);
     return compare(graph, reference, runner.run(std::nullopt).outputs);
   };
   auto first = [&](size_t count) { return std::span<const size_t>(candidates.data(), count); };
@@ -366,49 +397,38 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
     const auto with_kernel_end = std::stable_partition(candidates.begin(), candidates.end(), has_bf16_kernel);
     const size_t with_kernel = static_cast<size_t>(with_kernel_end - candidates.begin());
     report.no_kernel = static_cast<int>(candidates.size() - with_kernel);
-    // The order: multiply-adds (what bf16 halves) per share of the bound that the layer alone
-    // in bf16 costs, most first. A share is measured (one session per layer) and
-    // deterministic: outputs are bitwise reproducible, so a conversion does not depend on the
-    // machine's timing.
-    std::vector<double> worth(graph.nodes.size(), 0.0);
-    for (size_t c = 0; c < with_kernel; ++c) {
-      const size_t i = candidates[c];
-      say("the accuracy of layer " + std::to_string(c + 1) + " of " + std::to_string(with_kernel) + " in bf16 (" +
-          graph.nodes[i].label() + ")");
-      double share = 0.0;
-      for (const OutputError& e : errors_of(std::span<const size_t>(&i, 1))) {
-        share = std::max(share, e.max_abs_error / e.bound);
-      }
-      worth[i] = multiply_adds(graph, graph.nodes[i]) / std::max(share, 1e-9);
-    }
-    std::stable_sort(candidates.begin(), with_kernel_end, [&](size_t a, size_t b) { return worth[a] > worth[b]; });
-    // The longest prefix within the bound: lo passes (no layer always does), hi fails.
-    size_t lo = 0, hi = with_kernel;
-    say("trying all " + std::to_string(with_kernel) + " layers with bf16 kernels");
-    if (within(errors_of(first(with_kernel)))) {
-      lo = with_kernel;
-    } else {
-      while (hi - lo > 1) {
-        const size_t mid = (lo + hi) / 2;
-        say("trying the first " + std::to_string(mid));
-        (within(errors_of(first(mid))) ? lo : hi) = mid;
-      }
-    }
-    chosen = lo;
+    chosen = longest_prefix_within(
+        graph, candidates.begin(), with_kernel_end, "bf16",
+        [&](size_t i) { return errors_of(std::span<const size_t>(&i, 1)); },
+        [&](size_t n) { return errors_of(first(n)); }, say);
     report.over_bound = static_cast<int>(with_kernel - chosen);
   }
+  std::vector<size_t> bf16(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(chosen));
   std::vector<size_t> int8;
+  auto leave_bf16 = [&](std::span<const size_t> in_int8) {
+    std::erase_if(bf16, [&](size_t i) { return std::find(in_int8.begin(), in_int8.end(), i) != in_int8.end(); });
+  };
   if (mode == PrecisionMode::kInt8) {
-    int8 = choose_int8(runner, candidates, report, say);
-    std::erase_if(candidates, [&](size_t i) { return std::find(int8.begin(), int8.end(), i) != int8.end(); });
-    chosen = candidates.size();
-    report.no_kernel = static_cast<int>(
-        std::count_if(candidates.begin(), candidates.end(), [&](size_t i) { return !has_bf16_kernel(i); }));
+    int8 = int8_layers(runner, candidates, report, say);
+    leave_bf16(int8);
+    report.no_kernel =
+        static_cast<int>(std::count_if(bf16.begin(), bf16.end(), [&](size_t i) { return !has_bf16_kernel(i); }));
+  } else if (mode == PrecisionMode::kAuto && with_int8) {
+    // Then int8 over the bf16 choice: the layers with int8 kernels by worth, the longest
+    // prefix within the bound.
+    std::vector<size_t> able = int8_layers(runner, candidates, report, say);
+    const size_t count = longest_prefix_within(
+        graph, able.begin(), able.end(), "int8",
+        [&](size_t i) { return errors_of({}, std::span<const size_t>(&i, 1)); },
+        [&](size_t n) { return errors_of(bf16, std::span<const size_t>(able.data(), n)); }, say);
+    for (size_t c = count; c < able.size(); ++c) runner.graph.nodes[able[c]].attrs.erase("input_scale");
+    int8.assign(able.begin(), able.begin() + static_cast<std::ptrdiff_t>(count));
+    leave_bf16(int8);
   }
-  runner.set_precisions(first(chosen), int8);
-  report.bf16_layers = static_cast<int>(chosen);
+  runner.set_precisions(bf16, int8);
+  report.bf16_layers = static_cast<int>(bf16.size());
   report.int8_layers = static_cast<int>(int8.size());
-  if (chosen == 0 && int8.empty()) {
+  if (bf16.empty() && int8.empty()) {
     report.outputs = compare(graph, reference, reference);
     report.chosen_ms = report.fp32_ms;
   } else {
@@ -432,7 +452,8 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
                     (r.mode == PrecisionMode::kInt8
                          ? std::to_string(r.int8_layers) + " of " + std::to_string(r.layers) + " layers in int8, " +
                                std::to_string(r.bf16_layers) + " in bf16"
-                         : std::to_string(r.bf16_layers) + " of " + std::to_string(r.layers) + " layers in bf16") +
+                         : std::to_string(r.bf16_layers) + " of " + std::to_string(r.layers) + " layers in bf16" +
+                               (r.int8_layers > 0 ? ", " + std::to_string(r.int8_layers) + " in int8" : "")) +
                     " (float32: " + std::to_string(r.heads) + " output head" + (r.heads == 1 ? "" : "s");
   if (r.mode == PrecisionMode::kAuto) {
     out += ", " + std::to_string(r.no_kernel) + " without a bf16 kernel here, " + std::to_string(r.over_bound) +
@@ -444,7 +465,7 @@ std::string describe(const PrecisionReport& r, size_t samples, bool calibrated) 
            " run float32 here, having no bf16 kernel";
   }
   if (r.no_int8_kernel > 0) {
-    out += "; " + std::to_string(r.no_int8_kernel) + " Gemm or convolution layers as bf16, having no int8 kernel here";
+    out += "; " + std::to_string(r.no_int8_kernel) + " Gemm or convolution layers have no int8 kernel here";
   }
   out += "\n";
   if (r.bf16_weights > 0) {

@@ -13,7 +13,9 @@
 //         share of the bound that the layer alone in bf16 costs (measured: one session per
 //         layer; deterministic, not timed), then the longest prefix of that order whose
 //         outputs stay within the bound, found by bisection and measured, so the bound holds
-//         for the layers chosen on those inputs.
+//         for the layers chosen on those inputs. With real calibration inputs (--calibrate),
+//         then the same for int8 over that choice: the layers with int8 kernels here, by
+//         their worth in int8, the longest prefix that keeps the outputs within the bound.
 //
 // The accuracy bound (issue 14): every output element within 1e-2 x max(1, max |float32
 // output|) of the float32 session's, the maximum over every calibration input. Errors are
@@ -64,8 +66,8 @@ struct PrecisionReport {
   int layers = 0;         // layers with a lower-precision form (heads included)
   int heads = 0;          // of them, output heads (always float32)
   int bf16_layers = 0;    // chosen
-  int int8_layers = 0;    // chosen (int8 mode)
-  int no_int8_kernel = 0;  // int8 mode: Gemm and convolution layers left to bf16, having no int8 kernel here
+  int int8_layers = 0;    // chosen (int8, and auto with_int8)
+  int no_int8_kernel = 0;  // int8, auto with_int8: Gemm and convolution layers without an int8 kernel here
   int no_kernel = 0;      // of the non-heads, those with no bf16 kernel on this machine
   int over_bound = 0;     // auto: left float32 to keep within the bound
   // Float32 constants read only by layers running a bf16 kernel here, in operands those
@@ -80,10 +82,12 @@ struct PrecisionReport {
 
 // Sets graph.nodes[i].precision for `mode` and measures the result against float32 on the
 // samples (which must not be empty); then stores as bfloat16 the weights only bf16 kernels
-// read (PrecisionReport::bf16_weights). The graph must be shape-inferred and valid (after the
+// read (PrecisionReport::bf16_weights). `with_int8` (the samples are real inputs, not random
+// ones): auto also puts layers in int8, as many of those with int8 kernels here, by their
+// worth (as for bf16), as keep the bf16 choice within the bound. The graph must be shape-inferred and valid (after the
 // passes). `progress`, if given, is told each step of a long choice.
 PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const std::vector<CalibrationSample>& samples,
-                                 void (*progress)(const std::string& message) = nullptr);
+                                 bool with_int8 = false, void (*progress)(const std::string& message) = nullptr);
 
 // The report as lines for omni-convert's output.
 std::string describe(const PrecisionReport& report, size_t samples, bool calibrated);

@@ -299,11 +299,17 @@ TEST_F(OnnxCli, PrecisionInt8QuantizesTheGemmLayersWithScalesFromTheCalibrationI
   EXPECT_NE(r.out.find(": within)"), std::string::npos) << r.out;
   const graph::Graph g = graph::read_model_file(out.string());
   EXPECT_EQ(precision_of(g, "head"), "float32");
-  if (!kernels::cpu_features().avx512_vnni) {
-    EXPECT_NE(r.out.find("precision: int8: 0 of 2 layers in int8, 1 in bf16"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("1 Gemm or convolution layers have no int8 kernel here"), std::string::npos) << r.out;
-    return;
-  }
+  // Without an int8 kernel (OMNI_ISA=avx2 caps the kernels; no AVX512-VNNI), the body goes to
+  // bf16 as bf16 mode would put it.
+  setenv("OMNI_ISA", "avx2", 1);
+  const Result capped =
+      convert(in.string() + " -o " + (dir_ / "capped.omni").string() + " --precision int8 --calibrate x=" + x);
+  unsetenv("OMNI_ISA");
+  ASSERT_EQ(capped.exit_code, 0) << capped.err;
+  EXPECT_NE(capped.out.find("precision: int8: 0 of 2 layers in int8, 1 in bf16"), std::string::npos) << capped.out;
+  EXPECT_NE(capped.out.find("1 Gemm or convolution layers have no int8 kernel here"), std::string::npos) << capped.out;
+  EXPECT_EQ(precision_of(graph::read_model_file((dir_ / "capped.omni").string()), "body"), "bfloat16");
+  if (!kernels::cpu_features().avx512_vnni) return;
   EXPECT_NE(r.out.find("precision: int8: 1 of 2 layers in int8, 0 in bf16 (float32: 1 output head)"), std::string::npos)
       << r.out;
   EXPECT_EQ(precision_of(g, "body"), "int8");

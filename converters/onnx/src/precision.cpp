@@ -410,6 +410,7 @@ PrecisionReport choose_precision(graph::Graph& graph, PrecisionMode mode, const 
   };
   if (mode == PrecisionMode::kInt8) {
     int8 = int8_layers(runner, candidates, report, say);
+    bf16 = candidates;  // the others as bf16 mode
     leave_bf16(int8);
     report.no_kernel =
         static_cast<int>(std::count_if(bf16.begin(), bf16.end(), [&](size_t i) { return !has_bf16_kernel(i); }));

@@ -76,52 +76,50 @@ void accumulate_tap(float* __restrict row, const float* __restrict in_row, float
   }
 }
 
-// int8 (group 1): one output element at a time, its taps in (c, kd, kh, kw) order.
-void run_conv_int8(const RunContext& ctx) {
-  const auto& s = ctx.state_as<ConvState>();
-  const float* x = ctx.inputs[0].as<const float>();
-  const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
-  float* y = ctx.outputs[0].as<float>();
+// int8 (group 1): output plane `plane` (image n, filter m) one element at a time, its taps in
+// (c, kd, kh, kw) order.
+void run_int8_plane(const ConvState& s, const float* x, const float* bias, float* y, int64_t plane) {
   const WindowAxis& ad = s.axes[0];
   const WindowAxis& ah = s.axes[1];
   const WindowAxis& aw = s.axes[2];
   const int64_t in_plane = ad.input * ah.input * aw.input;
   const int64_t out_plane = ad.output * ah.output * aw.output;
-  parallel_for(ctx.threads, s.batch * s.filters, [&](int64_t plane) {
-    const int64_t n = plane / s.filters;
-    const int64_t m = plane % s.filters;
-    for (int64_t o = 0; o < out_plane; ++o) {
-      const int64_t od = o / (ah.output * aw.output), oh = o / aw.output % ah.output, ow = o % aw.output;
-      int32_t acc = 0;
-      int64_t k = 0;  // (c, kd, kh, kw), W's order
-      for (int64_t c = 0; c < s.channels; ++c) {
-        for (int64_t kd = 0; kd < ad.kernel; ++kd) {
-          for (int64_t kh = 0; kh < ah.kernel; ++kh) {
-            for (int64_t kw = 0; kw < aw.kernel; ++kw, ++k) {
-              const int64_t id = ad.window_start(od) + kd * ad.dilation;
-              const int64_t ih = ah.window_start(oh) + kh * ah.dilation;
-              const int64_t iw = aw.window_start(ow) + kw * aw.dilation;
-              if (id < 0 || id >= ad.input || ih < 0 || ih >= ah.input || iw < 0 || iw >= aw.input) continue;
-              const float v = x[(n * s.channels + c) * in_plane + (id * ah.input + ih) * aw.input + iw];
-              acc += quantize_int8(v, s.inv_input_scale) * s.int8_w->at(k, m);
-            }
+  const int64_t n = plane / s.filters;
+  const int64_t m = plane % s.filters;
+  for (int64_t o = 0; o < out_plane; ++o) {
+    const int64_t od = o / (ah.output * aw.output), oh = o / aw.output % ah.output, ow = o % aw.output;
+    int32_t acc = 0;
+    int64_t k = 0;  // (c, kd, kh, kw), W's order
+    for (int64_t c = 0; c < s.channels; ++c) {
+      for (int64_t kd = 0; kd < ad.kernel; ++kd) {
+        for (int64_t kh = 0; kh < ah.kernel; ++kh) {
+          for (int64_t kw = 0; kw < aw.kernel; ++kw, ++k) {
+            const int64_t id = ad.window_start(od) + kd * ad.dilation;
+            const int64_t ih = ah.window_start(oh) + kh * ah.dilation;
+            const int64_t iw = aw.window_start(ow) + kw * aw.dilation;
+            if (id < 0 || id >= ad.input || ih < 0 || ih >= ah.input || iw < 0 || iw >= aw.input) continue;
+            const float v = x[(n * s.channels + c) * in_plane + (id * ah.input + ih) * aw.input + iw];
+            acc += quantize_int8(v, s.inv_input_scale) * s.int8_w->at(k, m);
           }
         }
       }
-      const float scale = s.output_scales[static_cast<size_t>(m)];
-      y[plane * out_plane + o] =
-          bias ? std::fma(static_cast<float>(acc), scale, bias[m]) : static_cast<float>(acc) * scale;
     }
-  });
+    const float scale = s.output_scales[static_cast<size_t>(m)];
+    y[plane * out_plane + o] =
+        bias ? std::fma(static_cast<float>(acc), scale, bias[m]) : static_cast<float>(acc) * scale;
+  }
 }
 
 void run_conv(const RunContext& ctx) {
   const auto& s = ctx.state_as<ConvState>();
-  if (s.int8_w) return run_conv_int8(ctx);
   const float* x = ctx.inputs[0].as<const float>();
   const float* w = ctx.inputs[1].as<const float>();
   const float* bias = s.has_bias ? ctx.inputs[2].as<const float>() : nullptr;
   float* y = ctx.outputs[0].as<float>();
+  if (s.int8_w) {
+    parallel_for(ctx.threads, s.batch * s.filters, [&](int64_t plane) { run_int8_plane(s, x, bias, y, plane); });
+    return;
+  }
   const WindowAxis& ad = s.axes[0];
   const WindowAxis& ah = s.axes[1];
   const WindowAxis& aw = s.axes[2];

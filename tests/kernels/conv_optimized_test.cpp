@@ -215,47 +215,16 @@ void expect_int8_case(const ConvCase& p, uint32_t seed) {
 TEST(ConvOptimized, Int8EqualsTheInt8ReferenceBitwise) {
   // As the bf16 cases: the stem (K = 147, not a multiple of 4: the last quad is padding),
   // 3x3/2, several K blocks, 1x1 with a residual, 1x1/2, a batch, 1-D, and random shapes.
-  expect_int8_case({.c = 3,
-                    .h = 32,
-                    .w = 32,
-                    .m = 64,
-                    .kh = 7,
-                    .kw = 7,
-                    .stride_h = 2,
-                    .stride_w = 2,
-                    .pad_top = 3,
-                    .pad_left = 3,
-                    .pad_bottom = 3,
-                    .pad_right = 3,
-                    .relu = true},
+  expect_int8_case({.c = 3, .h = 32, .w = 32, .m = 64, .kh = 7, .kw = 7, .stride_h = 2, .stride_w = 2, .pad_top = 3,
+                    .pad_left = 3, .pad_bottom = 3, .pad_right = 3, .relu = true},
                    1);
   expect_int8_case({.c = 16, .h = 14, .w = 14, .m = 67, .stride_h = 2, .stride_w = 2, .relu = true}, 4);
   expect_int8_case({.c = 250, .h = 6, .w = 6, .m = 70, .residual = true}, 7);  // K = 2250: two K blocks
-  expect_int8_case({.c = 32,
-                    .h = 7,
-                    .w = 7,
-                    .m = 88,
-                    .kh = 1,
-                    .kw = 1,
-                    .pad_top = 0,
-                    .pad_left = 0,
-                    .pad_bottom = 0,
-                    .pad_right = 0,
-                    .residual = true,
-                    .relu = true},
+  expect_int8_case({.c = 32, .h = 7, .w = 7, .m = 88, .kh = 1, .kw = 1, .pad_top = 0, .pad_left = 0, .pad_bottom = 0,
+                    .pad_right = 0, .residual = true, .relu = true},
                    6);
-  expect_int8_case({.c = 13,
-                    .h = 14,
-                    .w = 14,
-                    .m = 96,
-                    .kh = 1,
-                    .kw = 1,
-                    .stride_h = 2,
-                    .stride_w = 2,
-                    .pad_top = 0,
-                    .pad_left = 0,
-                    .pad_bottom = 0,
-                    .pad_right = 0},
+  expect_int8_case({.c = 13, .h = 14, .w = 14, .m = 96, .kh = 1, .kw = 1, .stride_h = 2, .stride_w = 2, .pad_top = 0,
+                    .pad_left = 0, .pad_bottom = 0, .pad_right = 0},
                    5);
   expect_int8_case({.n = 2, .c = 64, .h = 14, .w = 14, .m = 64, .stride_h = 2, .stride_w = 2, .residual = true}, 33);
   expect_int8_case({.c = 5, .w = 30, .m = 65, .kw = 5, .one_d = true}, 9);

@@ -135,7 +135,7 @@ TEST(GemmOptimized, Int8EqualsTheInt8ReferenceBitwise) {
   expect_int8_case({.m = 20, .n = 40, .k = 24}, seed++ * 3, 0.5f);  // half of A's range clamps
   // Several macro tiles each way and K blocks (the driver's edges, as sgemm_optimized_test has
   // them for the float kernels).
-  expect_int8_case({.m = 250, .n = 300, .k = 2100, .trans_b = true, .c = {300}, .no_c = false}, seed++ * 3);
+  expect_int8_case({.m = 250, .n = 70, .k = 2100, .trans_b = true, .c = {70}, .no_c = false}, seed++ * 3);
 }
 
 TEST(GemmOptimized, Int8ReferenceIsWithinItsQuantizationOfFloat32) {

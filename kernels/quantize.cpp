@@ -26,28 +26,36 @@ Int8Columns quantize_int8_columns(const float* w, int64_t k_stride, int64_t n_st
   return q;
 }
 
-bool int8_gemm(const PrepareContext& ctx) {
-  if (ctx.precision() != Precision::kInt8 || ctx.node().op != "Gemm" || ctx.num_inputs() < 2) return false;
+namespace {
+
+// What both int8 forms need: Precision::kInt8, a positive finite input_scale, float32
+// activations (input 0) at run time and constant float32 weights (input 1).
+bool int8_operands(const PrepareContext& ctx) {
+  if (ctx.precision() != Precision::kInt8 || ctx.num_inputs() < 2) return false;
   const float scale = ctx.node().attr_float("input_scale", 0.0f);
   if (!(scale > 0.0f) || !std::isfinite(scale)) return false;
-  const graph::Value& a = ctx.input(0);
-  const graph::Value& b = ctx.input(1);
-  if (a.is_constant() || !b.is_constant() || a.dtype != DType::kFloat32 || b.dtype != DType::kFloat32) return false;
-  if (a.shape.size() != 2 || b.shape.size() != 2) return false;
-  const int64_t k = ctx.node().attr_int("transA", 0) != 0 ? a.shape[0] : a.shape[1];
-  return k <= kInt8MaxDepth;
+  const graph::Value& x = ctx.input(0);
+  const graph::Value& w = ctx.input(1);
+  return !x.is_constant() && w.is_constant() && x.dtype == DType::kFloat32 && w.dtype == DType::kFloat32;
+}
+
+}  // namespace
+
+bool int8_gemm(const PrepareContext& ctx) {
+  if (ctx.node().op != "Gemm" || !int8_operands(ctx)) return false;
+  const graph::Shape& a = ctx.input(0).shape;
+  if (a.size() != 2 || ctx.input(1).shape.size() != 2) return false;
+  return (ctx.node().attr_int("transA", 0) != 0 ? a[0] : a[1]) <= kInt8MaxDepth;
 }
 
 bool int8_conv(const PrepareContext& ctx) {
   const graph::Node& node = ctx.node();
-  if (ctx.precision() != Precision::kInt8 || (node.op != "Conv" && node.op != "FusedConv")) return false;
-  const float scale = node.attr_float("input_scale", 0.0f);
-  if (!(scale > 0.0f) || !std::isfinite(scale) || node.attr_int("group", 1) != 1) return false;
-  const graph::Value& x = ctx.input(0);
-  const graph::Value& w = ctx.input(1);
-  if (x.is_constant() || !w.is_constant() || x.dtype != DType::kFloat32 || w.dtype != DType::kFloat32) return false;
-  if (x.shape.size() != 3 && x.shape.size() != 4) return false;
-  return graph::numel(w.shape) / w.shape.at(0) <= kInt8MaxDepth;
+  if ((node.op != "Conv" && node.op != "FusedConv") || !int8_operands(ctx) || node.attr_int("group", 1) != 1) {
+    return false;
+  }
+  const graph::Shape& x = ctx.input(0).shape;
+  const graph::Shape& w = ctx.input(1).shape;
+  return (x.size() == 3 || x.size() == 4) && graph::numel(w) / w.at(0) <= kInt8MaxDepth;
 }
 
 std::vector<float> int8_output_scales(float input_scale, const std::vector<float>& weight_scales, float alpha) {

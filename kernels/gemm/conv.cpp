@@ -160,7 +160,7 @@ std::unique_ptr<KernelState> prepare_conv_gemm(const PrepareContext& ctx) {
     // Per filter: the columns of W^T [K, M].
     const Int8Columns q = quantize_int8_columns(weights.data, 1, k, k, s->filters);
     s->row_scale = int8_output_scales(input_scale, q.scales);
-    for (int32_t sum : q.sums) s->row_offset.push_back(-128 * sum);
+    s->row_offset = q.unsigned_offsets();
     s->plan = SgemmPlan(by_filters, s->filters, pixels, k);
     s->packed_w = gemm::AlignedFloats(s->plan.packed_a_floats());
     s->plan.pack_a({.row_stride = 1, .col_stride = s->filters, .s8 = q.values.data()}, s->packed_w.data());

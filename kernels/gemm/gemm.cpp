@@ -62,7 +62,7 @@ void pack_int8_b(const PrepareContext& ctx, GemmState& s, float alpha) {
   const Int8Columns q =
       quantize_int8_columns(ctx.input(1).constant->as<float>(), s.b.row_stride, s.b.col_stride, s.plan.k(), s.plan.n());
   s.col_scale = int8_output_scales(input_scale, q.scales, alpha);
-  for (int32_t sum : q.sums) s.col_offset.push_back(-128 * sum);
+  s.col_offset = q.unsigned_offsets();
   s.alpha_rows.clear();
   s.plan.pack_b({.row_stride = s.plan.n(), .s8 = q.values.data()}, s.packed_b.data());
 }

@@ -40,6 +40,12 @@ struct Int8Columns {
   std::vector<float> scales;   // [n]: s_w of each column
   std::vector<int32_t> sums;   // [n]: the sum of each column's values
   int8_t at(int64_t row, int64_t col) const { return values[static_cast<size_t>(row * n + col)]; }
+  // -128 x each column's sum: what takes back the VNNI kernels' +128 on the activations.
+  std::vector<int32_t> unsigned_offsets() const {
+    std::vector<int32_t> out;
+    for (int32_t sum : sums) out.push_back(-128 * sum);
+    return out;
+  }
 };
 
 // The K x N matrix w[k * k_stride + n * n_stride], each column with its own scale.
